@@ -1,0 +1,56 @@
+//! Speed of the frequency-domain analysis: the band structure of a two-segment cell
+//! (one 2x2 complex product and one complex acosh per point) and the band-edge search.
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use mountsim::prelude::*;
+use mountsim::tmm::{band_structure_into, PropagationConstant};
+
+fn fig10_mount() -> Mount {
+    let al = Material::builtin("aluminium").expect("built-in");
+    let rubber = Material::builtin("rubber").expect("built-in");
+    Mount::new(
+        "fig10-material",
+        vec![],
+        vec![
+            Segment {
+                material: al,
+                diameter_m: 0.050,
+                length_m: 0.020,
+            },
+            Segment {
+                material: rubber,
+                diameter_m: 0.043,
+                length_m: 0.015,
+            },
+        ],
+        5,
+        vec![],
+    )
+    .expect("valid mount")
+}
+
+fn band_structure(c: &mut Criterion) {
+    let mount = fig10_mount();
+    let cell = mount.continuum_cell(Damping::Hysteretic);
+    let n = 100_000;
+    let freqs: Vec<f64> = (0..n)
+        .map(|i| 1.0 + 20_000.0 * i as f64 / n as f64)
+        .collect();
+    let mut out: Vec<PropagationConstant> = Vec::with_capacity(n);
+    let mut group = c.benchmark_group("band_structure");
+    group.throughput(Throughput::Elements(n as u64));
+    group.bench_function(BenchmarkId::new("two_segment_cell", n), |b| {
+        b.iter(|| {
+            band_structure_into(&cell, std::hint::black_box(&freqs), &mut out);
+            std::hint::black_box(&out);
+        })
+    });
+    group.finish();
+
+    c.bench_function("stop_bands_fig10_to_20kHz", |b| {
+        b.iter(|| std::hint::black_box(stop_bands(&cell, 1.0, 20_000.0)))
+    });
+}
+
+criterion_group!(benches, band_structure);
+criterion_main!(benches);

@@ -1,0 +1,366 @@
+//! The lumped mass-spring chain of a mount (PHYSICS.md section 3).
+//!
+//! # Derivation
+//!
+//! A rod element of length `h`, stiffness `k = E A / h` and mass `m = rho A h` is lumped as
+//! `m/2 - spring k - m/2`, with the transfer matrix `T_e = M(m/2) S(k) M(m/2)`. Expanding in
+//! `kh` (here `k` the wave number), `T_e` agrees with the continuum `T_s` of the element to
+//! first order and the error of the product of `n` elements falls as `(kh)^2`: a chain of
+//! such elements has the dispersion `omega = 2 sqrt(k/m) sin(kappa h / 2)`, so its phase
+//! error at wave number `kappa` is about `(kappa h)^2 / 24`. With `p` elements per
+//! wavelength at `f_max`, `kappa h = 2 pi / p`: `p = 16` keeps the frequency error under
+//! 0.7 % at `f_max` and smaller below it.
+//!
+//! A segment whose first internal resonance `c / (2 L)` lies far above `f_max` (by
+//! [`LumpingRule::rigid_factor`]) moves as one body below `f_max`: it is lumped as one rigid
+//! mass `M(rho A L)`. Its (tiny) compliance `L / (E A)` is not lost: the compliances of all
+//! the chain's springs are scaled by one common factor so that the chain's static compliance
+//! equals the mount's, `sum 1/k_i = sum L/(E A)`. Total mass and static stiffness are
+//! therefore kept exactly.
+//!
+//! Adjacent half-masses merge into nodes: node 0 is the engine-side end, the last node the
+//! receiver-side end, and spring `i` joins node `i` to node `i + 1`. Each spring carries the
+//! loss factor of its segment's material; the time domain gives it a dashpot
+//! `c = eta k / omega_ref` ([`LumpedChain::dashpots_n_s_m`]). The chain's own transfer matrix
+//! `M(m_n) S(k_(n-1)) ... S(k_0) M(m_0)` is built from the same element matrices as
+//! [`crate::tmm`], and since mass matrices add, `N` cells of the chain have exactly
+//! `T_cell^N`.
+
+use crate::tmm::{point_mass, spring, Damping, PeriodicCell, Segment, TransferMatrix};
+
+use super::{Mount, MountError};
+
+/// How one segment is lumped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SegmentLumping {
+    /// One rigid mass.
+    Rigid,
+    /// `n >= 1` equal elements `m/2 - k - m/2`.
+    Elements(usize),
+}
+
+impl std::fmt::Display for SegmentLumping {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SegmentLumping::Rigid => write!(f, "rigid"),
+            SegmentLumping::Elements(n) => write!(f, "{n}"),
+        }
+    }
+}
+
+/// The automatic choice of element counts for a target frequency.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LumpingRule {
+    /// The frequency up to which the chain must reproduce the continuum, Hz.
+    pub f_max_hz: f64,
+    /// Elements per wavelength at `f_max_hz`. Default 16 (frequency error < 0.7 % at
+    /// `f_max_hz`).
+    pub elements_per_wavelength: f64,
+    /// A segment is lumped rigid when its first internal resonance `c / (2L)` is at least
+    /// this many times `f_max_hz`. Default 10.
+    pub rigid_factor: f64,
+}
+
+impl LumpingRule {
+    /// The default rule for `f_max_hz`.
+    pub fn for_f_max(f_max_hz: f64) -> Self {
+        LumpingRule {
+            f_max_hz,
+            elements_per_wavelength: 16.0,
+            rigid_factor: 10.0,
+        }
+    }
+
+    /// The lumping of one segment under this rule.
+    pub fn lump(&self, segment: &Segment) -> SegmentLumping {
+        if segment.first_resonance_hz() >= self.rigid_factor * self.f_max_hz {
+            SegmentLumping::Rigid
+        } else {
+            SegmentLumping::Elements(self.element_count(segment))
+        }
+    }
+
+    fn element_count(&self, segment: &Segment) -> usize {
+        let wavelength_m = segment.material.wave_speed_m_s() / self.f_max_hz;
+        ((self.elements_per_wavelength * segment.length_m / wavelength_m).ceil() as usize).max(1)
+    }
+}
+
+/// The lumping of every segment of a mount: one entry per segment of the engine end, the
+/// cell (shared by all cells) and the receiver end.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct MountLumping {
+    /// One entry per engine-end segment.
+    pub engine_end: Vec<SegmentLumping>,
+    /// One entry per cell segment.
+    pub cell: Vec<SegmentLumping>,
+    /// One entry per receiver-end segment.
+    pub receiver_end: Vec<SegmentLumping>,
+}
+
+impl MountLumping {
+    /// The automatic lumping of `mount` under `rule`. If the rule would make every segment
+    /// rigid (no spring at all), the segment with the lowest internal resonance gets
+    /// elements instead, since a mount must have a spring.
+    pub fn automatic(mount: &Mount, rule: &LumpingRule) -> Self {
+        let lump = |segments: &[Segment]| segments.iter().map(|s| rule.lump(s)).collect();
+        let mut lumping = MountLumping {
+            engine_end: lump(mount.engine_end()),
+            cell: lump(mount.cell()),
+            receiver_end: lump(mount.receiver_end()),
+        };
+        let all_rigid = lumping
+            .engine_end
+            .iter()
+            .chain(&lumping.cell)
+            .chain(&lumping.receiver_end)
+            .all(|l| *l == SegmentLumping::Rigid);
+        if all_rigid {
+            let (softest, segment) = mount
+                .cell()
+                .iter()
+                .enumerate()
+                .min_by(|a, b| {
+                    a.1.first_resonance_hz()
+                        .total_cmp(&b.1.first_resonance_hz())
+                })
+                .expect("a mount's cell is never empty");
+            lumping.cell[softest] = SegmentLumping::Elements(rule.element_count(segment));
+        }
+        lumping
+    }
+
+    /// Checks that the lumping fits `mount` (one entry per segment, at least one element
+    /// wherever elements are asked for, at least one spring in all).
+    pub fn check(&self, mount: &Mount) -> Result<(), MountError> {
+        for (group, lumps, segments) in [
+            ("engine_end", &self.engine_end, mount.engine_end()),
+            ("cell", &self.cell, mount.cell()),
+            ("receiver_end", &self.receiver_end, mount.receiver_end()),
+        ] {
+            if lumps.len() != segments.len() {
+                return Err(MountError::new(
+                    group,
+                    format!(
+                        "{} lumping entries for {} segments",
+                        lumps.len(),
+                        segments.len()
+                    ),
+                ));
+            }
+            if let Some(i) = lumps.iter().position(|l| *l == SegmentLumping::Elements(0)) {
+                return Err(MountError::new(
+                    format!("{group}[{i}]"),
+                    "an element count must be at least 1 (use \"rigid\" for a rigid mass)",
+                ));
+            }
+        }
+        let has_spring = self
+            .engine_end
+            .iter()
+            .chain(&self.cell)
+            .chain(&self.receiver_end)
+            .any(|l| matches!(l, SegmentLumping::Elements(_)));
+        if !has_spring {
+            return Err(MountError::new(
+                "cell",
+                "every segment is rigid: a lumped mount needs at least one spring",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// One spring of a chain.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChainSpring {
+    /// Stiffness, N/m.
+    pub stiffness_n_m: f64,
+    /// Loss factor of its material (dimensionless).
+    pub loss_factor: f64,
+}
+
+/// A lumped chain: node masses joined by springs, node 0 at the engine side.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LumpedChain {
+    node_masses_kg: Vec<f64>,
+    springs: Vec<ChainSpring>,
+}
+
+impl LumpedChain {
+    /// The chain of the whole mount under `lumping`.
+    pub fn of_mount(mount: &Mount, lumping: &MountLumping) -> Result<Self, MountError> {
+        lumping.check(mount)?;
+        let scale = compliance_scale(mount, lumping);
+        let mut chain = ChainBuilder::new(scale);
+        chain.add(mount.engine_end(), &lumping.engine_end);
+        for _ in 0..mount.cells() {
+            chain.add(mount.cell(), &lumping.cell);
+        }
+        chain.add(mount.receiver_end(), &lumping.receiver_end);
+        Ok(chain.finish())
+    }
+
+    /// The chain of one cell of `mount`, with the same spring scaling as the whole mount's
+    /// chain, so that `N` of them make the cells of [`LumpedChain::of_mount`].
+    pub fn of_cell(mount: &Mount, lumping: &MountLumping) -> Result<Self, MountError> {
+        lumping.check(mount)?;
+        let mut chain = ChainBuilder::new(compliance_scale(mount, lumping));
+        chain.add(mount.cell(), &lumping.cell);
+        Ok(chain.finish())
+    }
+
+    /// The node masses, kg, engine side first.
+    pub fn node_masses_kg(&self) -> &[f64] {
+        &self.node_masses_kg
+    }
+
+    /// The springs; spring `i` joins node `i` and node `i + 1`.
+    pub fn springs(&self) -> &[ChainSpring] {
+        &self.springs
+    }
+
+    /// The dashpot beside each spring, `c = eta k / omega_ref`, N s/m.
+    pub fn dashpots_n_s_m(&self, reference_omega_rad_s: f64) -> Vec<f64> {
+        self.springs
+            .iter()
+            .map(|s| s.loss_factor * s.stiffness_n_m / reference_omega_rad_s)
+            .collect()
+    }
+
+    /// Total mass, kg.
+    pub fn mass_kg(&self) -> f64 {
+        self.node_masses_kg.iter().sum()
+    }
+
+    /// Static stiffness `1 / sum(1/k_i)`, N/m.
+    pub fn static_stiffness_n_m(&self) -> f64 {
+        1.0 / self
+            .springs
+            .iter()
+            .map(|s| 1.0 / s.stiffness_n_m)
+            .sum::<f64>()
+    }
+
+    /// The chain's transfer matrix `M(m_n) S(k_(n-1)) ... S(k_0) M(m_0)` at `omega_rad_s`,
+    /// each spring's stiffness complex according to `damping`.
+    pub fn transfer_matrix(&self, omega_rad_s: f64, damping: Damping) -> TransferMatrix {
+        let mut t = point_mass(self.node_masses_kg[0], omega_rad_s);
+        for (s, &m) in self.springs.iter().zip(&self.node_masses_kg[1..]) {
+            let k = damping.modulus_factor(s.loss_factor, omega_rad_s) * s.stiffness_n_m;
+            t = point_mass(m, omega_rad_s) * spring(k) * t;
+        }
+        t
+    }
+
+    /// This chain as a [`PeriodicCell`] under `damping`.
+    pub fn as_cell(&self, damping: Damping) -> LumpedCell<'_> {
+        LumpedCell {
+            chain: self,
+            damping,
+        }
+    }
+}
+
+/// A lumped chain seen as one periodic cell, with a damping model.
+#[derive(Debug, Clone, Copy)]
+pub struct LumpedCell<'a> {
+    chain: &'a LumpedChain,
+    damping: Damping,
+}
+
+impl PeriodicCell for LumpedCell<'_> {
+    fn transfer_matrix(&self, omega_rad_s: f64) -> TransferMatrix {
+        self.chain.transfer_matrix(omega_rad_s, self.damping)
+    }
+
+    fn undamped_transfer_matrix(&self, omega_rad_s: f64) -> TransferMatrix {
+        self.chain.transfer_matrix(omega_rad_s, Damping::None)
+    }
+
+    fn travel_time_s(&self) -> f64 {
+        // Every node on the softest spring bounds the fastest phase change, including the
+        // local resonances of rigid masses between soft springs.
+        let k_min = self
+            .chain
+            .springs
+            .iter()
+            .map(|s| s.stiffness_n_m)
+            .fold(f64::INFINITY, f64::min);
+        2.0 * self
+            .chain
+            .node_masses_kg
+            .iter()
+            .map(|m| (m / k_min).sqrt())
+            .sum::<f64>()
+    }
+}
+
+/// The common factor by which spring compliances are scaled so that the chain's static
+/// compliance equals the mount's (rigid segments' compliance redistributed).
+fn compliance_scale(mount: &Mount, lumping: &MountLumping) -> f64 {
+    let groups = [
+        (mount.engine_end(), &lumping.engine_end),
+        (mount.cell(), &lumping.cell),
+        (mount.receiver_end(), &lumping.receiver_end),
+    ];
+    let mut spring_compliance = 0.0;
+    for (i, (segments, lumps)) in groups.iter().enumerate() {
+        let repeat = if i == 1 { mount.cells() as f64 } else { 1.0 };
+        for (s, l) in segments.iter().zip(lumps.iter()) {
+            if let SegmentLumping::Elements(_) = l {
+                spring_compliance += repeat / s.static_stiffness_n_m();
+            }
+        }
+    }
+    mount.static_compliance_m_n() / spring_compliance
+}
+
+struct ChainBuilder {
+    scale: f64,
+    node_masses_kg: Vec<f64>,
+    springs: Vec<ChainSpring>,
+}
+
+impl ChainBuilder {
+    fn new(scale: f64) -> Self {
+        ChainBuilder {
+            scale,
+            node_masses_kg: vec![0.0],
+            springs: Vec::new(),
+        }
+    }
+
+    fn last_node(&mut self) -> &mut f64 {
+        self.node_masses_kg
+            .last_mut()
+            .expect("a chain always has its first node")
+    }
+
+    fn add(&mut self, segments: &[Segment], lumps: &[SegmentLumping]) {
+        for (s, l) in segments.iter().zip(lumps) {
+            match *l {
+                SegmentLumping::Rigid => *self.last_node() += s.mass_kg(),
+                SegmentLumping::Elements(n) => {
+                    let element_mass = s.mass_kg() / n as f64;
+                    let spring = ChainSpring {
+                        stiffness_n_m: n as f64 * s.static_stiffness_n_m() / self.scale,
+                        loss_factor: s.material.loss_factor,
+                    };
+                    for _ in 0..n {
+                        *self.last_node() += 0.5 * element_mass;
+                        self.springs.push(spring);
+                        self.node_masses_kg.push(0.5 * element_mass);
+                    }
+                }
+            }
+        }
+    }
+
+    fn finish(self) -> LumpedChain {
+        LumpedChain {
+            node_masses_kg: self.node_masses_kg,
+            springs: self.springs,
+        }
+    }
+}

@@ -1,0 +1,249 @@
+//! A mount: rod segments in a repeating cell, `N` cells, and optional end segments; and its
+//! lumped mass-spring chain ([`LumpedChain`]).
+//!
+//! The segments run along the mount's axis from the engine side (left, station 0, the driven
+//! end of a transmissibility) to the receiver side (right, station N). The overall transfer
+//! matrix is `T = T_receiver_end T_cell^N T_engine_end` (PHYSICS.md section 2).
+
+mod lumped;
+
+pub use lumped::{ChainSpring, LumpedCell, LumpedChain, LumpingRule, MountLumping, SegmentLumping};
+
+use crate::tmm::{point_mass, Damping, PeriodicCell, PreparedSegment, Segment, TransferMatrix};
+
+/// Why a mount description is not a mount: the field (a path inside the mount description,
+/// such as `cell[1].length_m`) and the reason.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{field}: {reason}")]
+pub struct MountError {
+    /// The offending field, as a path inside the mount description.
+    pub field: String,
+    /// Why it is rejected.
+    pub reason: String,
+}
+
+impl MountError {
+    /// An error at `field` for `reason`.
+    pub fn new(field: impl Into<String>, reason: impl Into<String>) -> Self {
+        MountError {
+            field: field.into(),
+            reason: reason.into(),
+        }
+    }
+}
+
+/// A checked mount: every length, diameter, density and modulus positive and finite, every
+/// loss factor finite and non-negative, at least one segment in the cell and at least one
+/// cell.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mount {
+    name: String,
+    engine_end: Vec<Segment>,
+    cell: Vec<Segment>,
+    cells: usize,
+    receiver_end: Vec<Segment>,
+}
+
+impl Mount {
+    /// Builds a mount, checking every segment. Field paths in errors are `cell[i].field`,
+    /// `engine_end[i].field`, `receiver_end[i].field` and `cells`.
+    pub fn new(
+        name: impl Into<String>,
+        engine_end: Vec<Segment>,
+        cell: Vec<Segment>,
+        cells: usize,
+        receiver_end: Vec<Segment>,
+    ) -> Result<Self, MountError> {
+        if cell.is_empty() {
+            return Err(MountError::new("cell", "a cell needs at least one segment"));
+        }
+        if cells == 0 {
+            return Err(MountError::new(
+                "cells",
+                "a mount needs at least one cell (got 0)",
+            ));
+        }
+        for (group, segments) in [
+            ("engine_end", &engine_end),
+            ("cell", &cell),
+            ("receiver_end", &receiver_end),
+        ] {
+            for (i, s) in segments.iter().enumerate() {
+                check_segment(s).map_err(|(field, reason)| {
+                    MountError::new(format!("{group}[{i}].{field}"), reason)
+                })?;
+            }
+        }
+        Ok(Mount {
+            name: name.into(),
+            engine_end,
+            cell,
+            cells,
+            receiver_end,
+        })
+    }
+
+    /// The mount's name (its file stem when read from a file).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The repeating cell, engine side first.
+    pub fn cell(&self) -> &[Segment] {
+        &self.cell
+    }
+
+    /// The number of cells, at least 1.
+    pub fn cells(&self) -> usize {
+        self.cells
+    }
+
+    /// The segments before the first cell (engine side).
+    pub fn engine_end(&self) -> &[Segment] {
+        &self.engine_end
+    }
+
+    /// The segments after the last cell (receiver side).
+    pub fn receiver_end(&self) -> &[Segment] {
+        &self.receiver_end
+    }
+
+    /// The same mount with `cells` cells (at least 1).
+    pub fn with_cells(&self, cells: usize) -> Result<Mount, MountError> {
+        if cells == 0 {
+            return Err(MountError::new(
+                "cells",
+                "a mount needs at least one cell (got 0)",
+            ));
+        }
+        Ok(Mount {
+            cells,
+            ..self.clone()
+        })
+    }
+
+    /// Every segment from the engine side to the receiver side, cells expanded.
+    pub fn segments(&self) -> impl Iterator<Item = &Segment> + '_ {
+        self.engine_end
+            .iter()
+            .chain((0..self.cells).flat_map(move |_| self.cell.iter()))
+            .chain(self.receiver_end.iter())
+    }
+
+    /// Total length, m.
+    pub fn length_m(&self) -> f64 {
+        self.segments().map(|s| s.length_m).sum()
+    }
+
+    /// Total mass, kg.
+    pub fn mass_kg(&self) -> f64 {
+        self.segments().map(Segment::mass_kg).sum()
+    }
+
+    /// Static axial compliance: the sum of `L / (E A)` over the segments, m/N.
+    pub fn static_compliance_m_n(&self) -> f64 {
+        self.segments()
+            .map(|s| 1.0 / s.static_stiffness_n_m())
+            .sum()
+    }
+
+    /// Static axial stiffness `1 / sum(L / (E A))`, N/m.
+    pub fn static_stiffness_n_m(&self) -> f64 {
+        1.0 / self.static_compliance_m_n()
+    }
+
+    /// The repeating cell as a [`PeriodicCell`] with the given damping model.
+    pub fn continuum_cell(&self, damping: Damping) -> ContinuumCell {
+        ContinuumCell::new(&self.cell, damping)
+    }
+
+    /// The continuum transfer matrix of the whole mount, `T_receiver_end T_cell^N
+    /// T_engine_end`, at `omega_rad_s`.
+    pub fn transfer_matrix(&self, omega_rad_s: f64, damping: Damping) -> TransferMatrix {
+        let product = |segments: &[Segment]| {
+            segments.iter().fold(identity(), |t, s| {
+                s.transfer_matrix(omega_rad_s, damping) * t
+            })
+        };
+        let cell = product(&self.cell);
+        let mut t = product(&self.engine_end);
+        for _ in 0..self.cells {
+            t = cell * t;
+        }
+        product(&self.receiver_end) * t
+    }
+}
+
+fn check_segment(s: &Segment) -> Result<(), (&'static str, String)> {
+    let positive = |name: &'static str, value: f64| {
+        if value.is_finite() && value > 0.0 {
+            Ok(())
+        } else {
+            Err((name, format!("must be positive and finite (got {value})")))
+        }
+    };
+    positive("length_m", s.length_m)?;
+    positive("diameter_m", s.diameter_m)?;
+    positive("material.density_kg_m3", s.material.density_kg_m3)?;
+    positive("material.youngs_modulus_pa", s.material.youngs_modulus_pa)?;
+    let eta = s.material.loss_factor;
+    if !(eta.is_finite() && eta >= 0.0) {
+        return Err((
+            "material.loss_factor",
+            format!("must be finite and not negative (got {eta})"),
+        ));
+    }
+    Ok(())
+}
+
+/// The 2x2 identity transfer matrix.
+pub(crate) fn identity() -> TransferMatrix {
+    point_mass(0.0, 0.0)
+}
+
+/// A continuum cell prepared for fast evaluation over many frequencies.
+#[derive(Debug, Clone)]
+pub struct ContinuumCell {
+    segments: Vec<Segment>,
+    damped: Vec<PreparedSegment>,
+    undamped: Vec<PreparedSegment>,
+    damping: Damping,
+}
+
+impl ContinuumCell {
+    /// Prepares `segments` (engine side first) under `damping`.
+    pub fn new(segments: &[Segment], damping: Damping) -> Self {
+        ContinuumCell {
+            segments: segments.to_vec(),
+            damped: segments.iter().map(|s| s.prepare(damping)).collect(),
+            undamped: segments.iter().map(|s| s.prepare(Damping::None)).collect(),
+            damping,
+        }
+    }
+}
+
+impl PeriodicCell for ContinuumCell {
+    #[inline]
+    fn transfer_matrix(&self, omega_rad_s: f64) -> TransferMatrix {
+        match self.damping {
+            Damping::Viscous { .. } => self.segments.iter().fold(identity(), |t, s| {
+                s.transfer_matrix(omega_rad_s, self.damping) * t
+            }),
+            Damping::None | Damping::Hysteretic => self
+                .damped
+                .iter()
+                .fold(identity(), |t, s| s.transfer_matrix(omega_rad_s) * t),
+        }
+    }
+
+    #[inline]
+    fn undamped_transfer_matrix(&self, omega_rad_s: f64) -> TransferMatrix {
+        self.undamped
+            .iter()
+            .fold(identity(), |t, s| s.transfer_matrix(omega_rad_s) * t)
+    }
+
+    fn travel_time_s(&self) -> f64 {
+        self.segments.iter().map(Segment::travel_time_s).sum()
+    }
+}

@@ -1,0 +1,269 @@
+//! The figures: band diagrams and transmissibility curves, drawn with plotters into SVG or
+//! PNG (chosen by the file's extension).
+//!
+//! Text needs a TrueType font: the first found of `$MOUNTSIM_FONT` and the usual DejaVu and
+//! Liberation paths is registered once per process.
+
+use std::path::Path;
+use std::sync::OnceLock;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+/// One band structure to draw.
+pub struct BandSeries {
+    /// Legend label.
+    pub label: String,
+    /// `(frequency_hz, alpha_np, beta_rad)` per frequency.
+    pub points: Vec<(f64, f64, f64)>,
+    /// Stop bands to shade, `(lower_hz, upper_hz)`.
+    pub stop_bands: Vec<(f64, f64)>,
+}
+
+/// One transmissibility curve to draw.
+pub struct FrfSeries {
+    /// Legend label.
+    pub label: String,
+    /// `(frequency_hz, magnitude_db)` per frequency.
+    pub points: Vec<(f64, f64)>,
+    /// Draw dashed (lumped models).
+    pub dashed: bool,
+}
+
+const FONT_CANDIDATES: [&str; 4] = [
+    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
+    "/usr/share/fonts/TTF/DejaVuSans.ttf",
+    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+];
+
+fn ensure_font() -> Result<(), String> {
+    static FONT: OnceLock<Result<(), String>> = OnceLock::new();
+    FONT.get_or_init(|| {
+        let mut candidates: Vec<String> = Vec::new();
+        if let Ok(p) = std::env::var("MOUNTSIM_FONT") {
+            candidates.push(p);
+        }
+        candidates.extend(FONT_CANDIDATES.iter().map(|s| s.to_string()));
+        for path in &candidates {
+            if let Ok(bytes) = std::fs::read(path) {
+                let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+                if plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok()
+                {
+                    return Ok(());
+                }
+            }
+        }
+        Err(format!(
+            "plots need a TrueType font and none was found (tried {}); set MOUNTSIM_FONT to a .ttf file",
+            candidates.join(", ")
+        ))
+    })
+    .clone()
+}
+
+/// Draws `draw` into `path`, an `.svg` or `.png` of `size` pixels.
+fn render(
+    path: &Path,
+    size: (u32, u32),
+    draw: impl Fn(DrawingArea<SVGBackend, Shift>) -> Result<(), String>,
+    draw_png: impl Fn(DrawingArea<BitMapBackend, Shift>) -> Result<(), String>,
+) -> Result<(), String> {
+    ensure_font()?;
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
+    match ext.as_str() {
+        "svg" => draw(SVGBackend::new(path, size).into_drawing_area()),
+        "png" => draw_png(BitMapBackend::new(path, size).into_drawing_area()),
+        _ => Err(format!(
+            "the plot's extension must be .svg or .png (got \"{}\")",
+            path.display()
+        )),
+    }
+}
+
+fn err<E: std::fmt::Debug>(e: E) -> String {
+    format!("plotting failed: {e:?}")
+}
+
+const COLORS: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(255, 127, 14),
+    RGBColor(23, 190, 207),
+];
+
+/// The band diagram: alpha (top) and beta (bottom) against frequency, stop bands shaded
+/// (the first series' bands in grey, further series' bands as outlines).
+pub fn bands(path: &Path, title: &str, series: &[BandSeries]) -> Result<(), String> {
+    render(
+        path,
+        (1100, 800),
+        |root| draw_bands(root, title, series),
+        |root| draw_bands(root, title, series),
+    )
+}
+
+fn draw_bands<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    title: &str,
+    series: &[BandSeries],
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(err)?;
+    let root = root
+        .titled(
+            &format!("{title}: propagation constant per cell"),
+            ("sans-serif", 24),
+        )
+        .map_err(err)?;
+    let (upper, lower) = root.split_vertically(root.dim_in_pixel().1 / 2);
+    let Some(first) = series.first() else {
+        return Err("nothing to plot".into());
+    };
+    let f_lo = first.points.first().map_or(0.0, |p| p.0);
+    let f_hi = first.points.last().map_or(1.0, |p| p.0);
+    let alpha_max = series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.1))
+        .fold(0.0f64, f64::max)
+        .max(1e-3)
+        * 1.05;
+
+    for (panel, area, y_max, y_label) in [
+        (0, &upper, alpha_max, "alpha (Np per cell)"),
+        (
+            1,
+            &lower,
+            std::f64::consts::PI * 1.05,
+            "beta (rad per cell)",
+        ),
+    ] {
+        let mut chart = ChartBuilder::on(area)
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(f_lo..f_hi, 0.0..y_max)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc("frequency (Hz)")
+            .y_desc(y_label)
+            .draw()
+            .map_err(err)?;
+        for (i, s) in series.iter().enumerate() {
+            let color = COLORS[i % COLORS.len()];
+            for b in &s.stop_bands {
+                let rect = if i == 0 {
+                    Rectangle::new(
+                        [(b.0, 0.0), (b.1, y_max)],
+                        RGBColor(200, 200, 200).mix(0.5).filled(),
+                    )
+                } else {
+                    Rectangle::new([(b.0, 0.0), (b.1, y_max)], color.mix(0.8).stroke_width(1))
+                };
+                chart.draw_series(std::iter::once(rect)).map_err(err)?;
+            }
+            let data = s
+                .points
+                .iter()
+                .map(|p| (p.0, if panel == 0 { p.1 } else { p.2 }));
+            let drawn = chart
+                .draw_series(LineSeries::new(data, color.stroke_width(2)))
+                .map_err(err)?;
+            if panel == 0 {
+                drawn.label(s.label.clone()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                });
+            }
+        }
+        if panel == 0 {
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .position(SeriesLabelPosition::UpperLeft)
+                .draw()
+                .map_err(err)?;
+        }
+    }
+    root.present().map_err(err)
+}
+
+/// Transmissibility magnitude (dB) against frequency, every curve overlaid.
+pub fn frf(path: &Path, title: &str, series: &[FrfSeries]) -> Result<(), String> {
+    render(
+        path,
+        (1100, 650),
+        |root| draw_frf(root, title, series),
+        |root| draw_frf(root, title, series),
+    )
+}
+
+fn draw_frf<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    title: &str,
+    series: &[FrfSeries],
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(err)?;
+    let Some(first) = series.first() else {
+        return Err("nothing to plot".into());
+    };
+    let f_lo = first.points.first().map_or(0.0, |p| p.0);
+    let f_hi = first.points.last().map_or(1.0, |p| p.0);
+    let values = || {
+        series
+            .iter()
+            .flat_map(|s| s.points.iter().map(|p| p.1))
+            .filter(|v| v.is_finite())
+    };
+    let y_max = values().fold(f64::NEG_INFINITY, f64::max).max(0.0) + 5.0;
+    let y_min = values().fold(f64::INFINITY, f64::min).max(y_max - 250.0) - 5.0;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 24))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(f_lo..f_hi, y_min..y_max)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("frequency (Hz)")
+        .y_desc("transmissibility (dB)")
+        .draw()
+        .map_err(err)?;
+    for (i, s) in series.iter().enumerate() {
+        let color = COLORS[i % COLORS.len()];
+        let data: Vec<(f64, f64)> = s.points.iter().map(|p| (p.0, p.1.max(y_min))).collect();
+        let style = color.stroke_width(2);
+        let drawn = if s.dashed {
+            chart
+                .draw_series(DashedLineSeries::new(data, 8, 5, style))
+                .map_err(err)?
+        } else {
+            chart
+                .draw_series(LineSeries::new(data, style))
+                .map_err(err)?
+        };
+        drawn.label(s.label.clone()).legend(move |(x, y)| {
+            PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+        });
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::LowerLeft)
+        .draw()
+        .map_err(err)?;
+    root.present().map_err(err)
+}

@@ -1,0 +1,8 @@
+//! The file formats: plain serde structs of what a user writes (`deny_unknown_fields`), and
+//! one conversion each into the checked types the rest of the code trusts.
+
+mod json;
+mod mount_file;
+
+pub use json::{parse_json, read_json};
+pub use mount_file::{read_mount, MaterialSpec, MountFile, SegmentSpec};
