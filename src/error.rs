@@ -52,6 +52,12 @@ pub enum Error {
         /// Why it is rejected.
         reason: String,
     },
+    /// The run was interrupted (SIGINT).
+    #[error("interrupted at t = {time_s:.6} s")]
+    Interrupted {
+        /// Simulated time, s.
+        time_s: f64,
+    },
     /// A simulation went numerically unstable or beyond a physical bound.
     #[error("unstable at t = {time_s:.6} s: {body}: {quantity}")]
     Unstable {

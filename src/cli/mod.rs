@@ -5,6 +5,8 @@ mod args;
 mod bands;
 mod frf;
 mod output;
+mod run;
+mod steady;
 
 use std::process::ExitCode;
 
@@ -12,6 +14,7 @@ use clap::{Parser, Subcommand};
 
 pub use args::{DampingArg, EndArg};
 pub use output::OutputFile;
+pub use steady::{parse_rpm_range, report as steady_report};
 
 /// mountsim: periodic engine mounts, from transfer matrices to the engine on its mounts.
 #[derive(Debug, Parser)]
@@ -29,6 +32,12 @@ pub enum Command {
     Bands(bands::BandsArgs),
     /// Transmissibility of finite mounts, several overlaid.
     Frf(frf::FrfArgs),
+    /// Simulate a scene in the time domain and report what reaches the receiver.
+    Run(run::RunArgs),
+    /// The scene's steady state per rotor order, from the linearised model.
+    Steady(steady::SteadyArgs),
+    /// Natural frequencies, damping ratios and dominant motions of a scene.
+    Modes(steady::ModesArgs),
 }
 
 /// Runs a parsed command line.
@@ -36,6 +45,11 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Bands(args) => bands::run(&args)?,
         Command::Frf(args) => frf::run(&args)?,
+        Command::Run(args) => {
+            run::run(&args)?;
+        }
+        Command::Steady(args) => steady::run(&args)?,
+        Command::Modes(args) => steady::run_modes(&args)?,
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -198,17 +198,36 @@ where
 
 /// Transmissibility magnitude (dB) against frequency, every curve overlaid.
 pub fn frf(path: &Path, title: &str, series: &[FrfSeries]) -> Result<(), String> {
+    curves(
+        path,
+        title,
+        "frequency (Hz)",
+        "transmissibility (dB)",
+        series,
+    )
+}
+
+/// Curves in dB (or any unit) against a linear x axis, overlaid.
+pub fn curves(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[FrfSeries],
+) -> Result<(), String> {
     render(
         path,
         (1100, 650),
-        |root| draw_frf(root, title, series),
-        |root| draw_frf(root, title, series),
+        |root| draw_frf(root, title, x_label, y_label, series),
+        |root| draw_frf(root, title, x_label, y_label, series),
     )
 }
 
 fn draw_frf<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     title: &str,
+    x_label: &str,
+    y_label: &str,
     series: &[FrfSeries],
 ) -> Result<(), String>
 where
@@ -237,8 +256,8 @@ where
         .map_err(err)?;
     chart
         .configure_mesh()
-        .x_desc("frequency (Hz)")
-        .y_desc("transmissibility (dB)")
+        .x_desc(x_label)
+        .y_desc(y_label)
         .draw()
         .map_err(err)?;
     for (i, s) in series.iter().enumerate() {

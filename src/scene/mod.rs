@@ -3,6 +3,11 @@
 
 mod json;
 mod mount_file;
+mod scene_file;
 
 pub use json::{parse_json, read_json};
 pub use mount_file::{read_mount, MaterialSpec, MountFile, SegmentSpec};
+pub use scene_file::{
+    BodySpec, GroundSpec, InertiaSpec, LumpEntry, LumpingSpec, MountPlacementSpec, ReceiverSpec,
+    RotorSpec, SceneFile, SpeedSpec, TimeSpec,
+};

@@ -1,0 +1,359 @@
+//! The linearised model about the unloaded reference: mass, damping and stiffness matrices,
+//! the static equilibrium under gravity, the steady-state response to the rotors, the
+//! natural modes, and the stable time steps (PHYSICS.md sections 4 and 7).
+//!
+//! # Degrees of freedom
+//!
+//! `q = [engine (x, theta) | receiver (x, theta), if a body | each mount's interior chain
+//! nodes]`: a body's translation of its centre of mass and its small rotation vector, then
+//! each chain node's axial displacement along the mount's `d`. A body point `P` moves by
+//! `x + theta x r`, `r = P - COM`; its displacement along a unit vector `n` is
+//! `n . x + (r x n) . theta`. Every spring, dashpot and the chain end nodes use that map; the
+//! chain's end nodes are bolted to the bodies (their masses are part of the bodies').
+//!
+//! # Steady state
+//!
+//! At crank speed `omega` each order `n` forces the engine at `Omega = n omega` with the
+//! phasor `F_hat` of [`crate::model::Rotor::force_phasor`], and
+//! `(K - Omega^2 M + i Omega C) X = F` is solved order by order. The chains are condensed
+//! exactly: a chain without its end masses has the transfer matrix
+//! `T = S(k*_(N-1)) M(m_(N-1)) ... M(m_1) S(k*_0)`, `k* = k + i Omega c`, built from the same
+//! element matrices as [`crate::tmm`], and its end forces are
+//! `f_0 = -(-A/B u_0 + 1/B u_N)`, `f_N = -(1/B u_0 - D/B u_N)` along `d`. That leaves a
+//! 6x6 or 12x12 complex solve per order and speed; [`LinearModel::steady_full`] solves the
+//! uncondensed system instead, as a check.
+
+mod steady;
+
+use nalgebra::{DMatrix, DVector, Matrix3, RowVector6, SymmetricEigen, Vector3};
+
+pub use steady::{OrderResponse, SteadyPoint};
+
+use crate::error::{Error, Result};
+use crate::model::{Model, Receiver};
+
+/// Where each part's degrees of freedom sit in `q`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dofs {
+    /// Whether the receiver is a body (its DOFs are 6..12).
+    pub receiver_body: bool,
+    /// Start index of each mount's interior nodes.
+    pub chain_start: Vec<usize>,
+    /// Interior node count of each mount.
+    pub chain_len: Vec<usize>,
+    /// Total count.
+    pub total: usize,
+}
+
+impl Dofs {
+    /// Number of body DOFs (6 or 12).
+    pub fn bodies(&self) -> usize {
+        if self.receiver_body {
+            12
+        } else {
+            6
+        }
+    }
+}
+
+/// A sparse row: `(dof, coefficient)` pairs.
+type Row = Vec<(usize, f64)>;
+
+/// The kinematic maps of one mount: how its ends move with the bodies.
+#[derive(Debug, Clone)]
+pub struct MountMaps {
+    /// Axial displacement of the top end along `d`, over the engine DOFs.
+    pub engine_axial: RowVector6<f64>,
+    /// Axial displacement of the bottom end along `d`, over the receiver DOFs (None: fixed).
+    pub receiver_axial: Option<RowVector6<f64>>,
+    /// Engine-point lever `r = P - COM`, world, m.
+    pub engine_lever_m: Vector3<f64>,
+    /// Receiver-point lever, world, m (zero if fixed).
+    pub receiver_lever_m: Vector3<f64>,
+}
+
+/// The assembled linear model.
+#[derive(Debug, Clone)]
+pub struct LinearModel {
+    /// DOF layout.
+    pub dofs: Dofs,
+    /// Mass matrix, kg and kg m^2.
+    pub mass: DMatrix<f64>,
+    /// Damping matrix (viscous), N s/m.
+    pub damping: DMatrix<f64>,
+    /// Stiffness matrix, N/m.
+    pub stiffness: DMatrix<f64>,
+    /// Gravity load, N.
+    pub gravity_load: DVector<f64>,
+    /// The body-only part of mass, damping and stiffness (lateral and ground springs, no
+    /// chains), for the condensed steady solve.
+    body_mass: DMatrix<f64>,
+    body_damping: DMatrix<f64>,
+    body_stiffness: DMatrix<f64>,
+    /// Each mount's maps.
+    pub mounts: Vec<MountMaps>,
+}
+
+/// The map of a body point's displacement along `n`: `[n, r x n]`.
+fn axial_row(n: &Vector3<f64>, lever: &Vector3<f64>) -> RowVector6<f64> {
+    let rn = lever.cross(n);
+    RowVector6::new(n.x, n.y, n.z, rn.x, rn.y, rn.z)
+}
+
+fn offset_row(row: &RowVector6<f64>, start: usize) -> Row {
+    row.iter()
+        .enumerate()
+        .map(|(i, &v)| (start + i, v))
+        .filter(|(_, v)| *v != 0.0)
+        .collect()
+}
+
+fn add_spring(matrix: &mut DMatrix<f64>, a: &Row, b: &Row, k: f64) {
+    let mut e: Row = a.clone();
+    e.extend(b.iter().map(|&(i, v)| (i, -v)));
+    for &(i, vi) in &e {
+        for &(j, vj) in &e {
+            matrix[(i, j)] += k * vi * vj;
+        }
+    }
+}
+
+/// Two unit vectors normal to `d` (and to each other).
+pub fn normal_pair(d: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+    let c = if d.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
+    let p1 = (c - d * d.dot(&c)).normalize();
+    (p1, d.cross(&p1))
+}
+
+impl LinearModel {
+    /// Assembles the model's matrices.
+    pub fn assemble(model: &Model) -> LinearModel {
+        let receiver_body = matches!(model.receiver, Receiver::Body { .. });
+        let nb = if receiver_body { 12 } else { 6 };
+        let mut chain_start = Vec::new();
+        let mut chain_len = Vec::new();
+        let mut n = nb;
+        for m in &model.mounts {
+            chain_start.push(n);
+            chain_len.push(m.interior_nodes());
+            n += m.interior_nodes();
+        }
+        let dofs = Dofs {
+            receiver_body,
+            chain_start,
+            chain_len,
+            total: n,
+        };
+        let mut mass = DMatrix::zeros(n, n);
+        let mut damping = DMatrix::zeros(n, n);
+        let mut stiffness = DMatrix::zeros(n, n);
+        let mut gravity = DVector::zeros(n);
+        let mut body_stiffness = DMatrix::zeros(nb, nb);
+        let mut body_damping = DMatrix::zeros(nb, nb);
+        let g = model.gravity_m_s2;
+
+        let put_body =
+            |m: &mut DMatrix<f64>, gl: &mut DVector<f64>, start: usize, b: &crate::model::Body| {
+                for i in 0..3 {
+                    m[(start + i, start + i)] = b.mass_kg;
+                    gl[start + i] = b.mass_kg * g[i];
+                }
+                for i in 0..3 {
+                    for j in 0..3 {
+                        m[(start + 3 + i, start + 3 + j)] = b.inertia_kg_m2[(i, j)];
+                    }
+                }
+            };
+        put_body(&mut mass, &mut gravity, 0, &model.engine);
+        let engine_com = model.engine.world_com();
+        let receiver_com = match &model.receiver {
+            Receiver::Body { body, ground } => {
+                put_body(&mut mass, &mut gravity, 6, body);
+                let com = body.world_com();
+                for gs in ground {
+                    let lever = body.world_point(&gs.point_m) - com;
+                    for axis in 0..3 {
+                        let mut e = Vector3::zeros();
+                        e[axis] = 1.0;
+                        let row = offset_row(&axial_row(&e, &lever), 6);
+                        add_spring(&mut body_stiffness, &row, &vec![], gs.stiffness_n_m[axis]);
+                        add_spring(&mut body_damping, &row, &vec![], gs.damping_n_s_m[axis]);
+                    }
+                }
+                Some(com)
+            }
+            Receiver::Fixed => None,
+        };
+
+        let mut maps = Vec::new();
+        for (mi, m) in model.mounts.iter().enumerate() {
+            let d = m.direction.into_inner();
+            let engine_lever = model.engine.world_point(&m.engine_point_m) - engine_com;
+            let engine_axial = axial_row(&d, &engine_lever);
+            let receiver_lever = match receiver_com {
+                Some(c) => model.receiver_world_point(m) - c,
+                None => Vector3::zeros(),
+            };
+            let receiver_axial = receiver_com.map(|_| axial_row(&d, &receiver_lever));
+            // Lateral springs: two springs normal to d between the attachment points.
+            let (p1, p2) = normal_pair(&d);
+            for p in [p1, p2] {
+                let top = offset_row(&axial_row(&p, &engine_lever), 0);
+                let bottom = match receiver_com {
+                    Some(_) => offset_row(&axial_row(&p, &receiver_lever), 6),
+                    None => vec![],
+                };
+                add_spring(&mut body_stiffness, &top, &bottom, m.lateral_stiffness_n_m);
+            }
+            // The chain.
+            let start = dofs.chain_start[mi];
+            let nodes = m.chain.node_masses_kg();
+            let last = nodes.len() - 1;
+            let node_row = |j: usize| -> Row {
+                if j == 0 {
+                    offset_row(&engine_axial, 0)
+                } else if j == last {
+                    match &receiver_axial {
+                        Some(r) => offset_row(r, 6),
+                        None => vec![],
+                    }
+                } else {
+                    vec![(start + j - 1, 1.0)]
+                }
+            };
+            for j in 1..last {
+                mass[(start + j - 1, start + j - 1)] = nodes[j];
+                gravity[start + j - 1] = nodes[j] * g.dot(&d);
+            }
+            for (j, (s, c)) in m.chain.springs().iter().zip(&m.dashpots_n_s_m).enumerate() {
+                add_spring(
+                    &mut stiffness,
+                    &node_row(j),
+                    &node_row(j + 1),
+                    s.stiffness_n_m,
+                );
+                add_spring(&mut damping, &node_row(j), &node_row(j + 1), *c);
+            }
+            maps.push(MountMaps {
+                engine_axial,
+                receiver_axial,
+                engine_lever_m: engine_lever,
+                receiver_lever_m: receiver_lever,
+            });
+        }
+        let body_mass = mass.view((0, 0), (nb, nb)).into_owned();
+        for i in 0..nb {
+            for j in 0..nb {
+                stiffness[(i, j)] += body_stiffness[(i, j)];
+                damping[(i, j)] += body_damping[(i, j)];
+            }
+        }
+        LinearModel {
+            dofs,
+            mass,
+            damping,
+            stiffness,
+            gravity_load: gravity,
+            body_mass,
+            body_damping,
+            body_stiffness,
+            mounts: maps,
+        }
+    }
+
+    /// The static equilibrium under gravity: `K q = f_g`.
+    pub fn static_equilibrium(&self) -> Result<DVector<f64>> {
+        let lu = self.stiffness.clone().lu();
+        let q = lu.solve(&self.gravity_load).ok_or_else(|| Error::Argument {
+            argument: "scene".into(),
+            reason: "the model has no static equilibrium: a rigid-body motion is free (add ground springs or mounts)".into(),
+        })?;
+        if q.iter().any(|x| !x.is_finite()) {
+            return Err(Error::Argument {
+                argument: "scene".into(),
+                reason: "the static equilibrium is not finite: a rigid-body motion is free".into(),
+            });
+        }
+        Ok(q)
+    }
+
+    /// The largest stable steps of the explicit integrators: `(body_dt_s, chain_dt_s)`.
+    /// Symplectic Euler is stable for `omega h < 2`. For the bodies, the fastest motion has
+    /// every interior chain node held (the explicit coupling sees the first chain spring
+    /// whole); for each chain, its fastest mode with both ends held.
+    pub fn stable_steps(&self) -> (f64, f64) {
+        let nb = self.dofs.bodies();
+        let omega_body = max_frequency(
+            &self.stiffness.view((0, 0), (nb, nb)).into_owned(),
+            &self.body_mass,
+        );
+        let mut omega_chain = 0.0f64;
+        for (&s, &len) in self.dofs.chain_start.iter().zip(&self.dofs.chain_len) {
+            if len == 0 {
+                continue;
+            }
+            let k = self.stiffness.view((s, s), (len, len)).into_owned();
+            let m = self.mass.view((s, s), (len, len)).into_owned();
+            omega_chain = omega_chain.max(max_frequency(&k, &m));
+        }
+        let dt = |w: f64| if w > 0.0 { 2.0 / w } else { f64::INFINITY };
+        (dt(omega_body), dt(omega_chain))
+    }
+
+    /// Natural modes: `(frequency_hz, damping_ratio, shape)`, ascending. The damping ratio is
+    /// the modal one, `phi^T C phi / (2 omega phi^T M phi)`.
+    pub fn modes(&self) -> Vec<(f64, f64, DVector<f64>)> {
+        let Some(chol) = self.mass.clone().cholesky() else {
+            return Vec::new();
+        };
+        let l = chol.l();
+        let Some(l_inv) = l.clone().try_inverse() else {
+            return Vec::new();
+        };
+        let a = &l_inv * &self.stiffness * l_inv.transpose();
+        let a = (&a + a.transpose()) * 0.5;
+        let eig = SymmetricEigen::new(a);
+        let mut modes: Vec<(f64, f64, DVector<f64>)> = eig
+            .eigenvalues
+            .iter()
+            .zip(eig.eigenvectors.column_iter())
+            .map(|(&lambda, y)| {
+                let phi = l_inv.transpose() * y;
+                let omega = lambda.max(0.0).sqrt();
+                let m = phi.dot(&(&self.mass * &phi));
+                let c = phi.dot(&(&self.damping * &phi));
+                let zeta = if omega > 0.0 {
+                    c / (2.0 * omega * m)
+                } else {
+                    0.0
+                };
+                (omega / std::f64::consts::TAU, zeta, phi)
+            })
+            .collect();
+        modes.sort_by(|a, b| a.0.total_cmp(&b.0));
+        modes
+    }
+}
+
+/// The largest `omega` of `K phi = omega^2 M phi` (M symmetric positive definite).
+fn max_frequency(k: &DMatrix<f64>, m: &DMatrix<f64>) -> f64 {
+    let Some(chol) = m.clone().cholesky() else {
+        return f64::INFINITY;
+    };
+    let Some(l_inv) = chol.l().try_inverse() else {
+        return f64::INFINITY;
+    };
+    let a = &l_inv * k * l_inv.transpose();
+    let a = (&a + a.transpose()) * 0.5;
+    let eig = SymmetricEigen::new(a);
+    eig.eigenvalues.iter().cloned().fold(0.0, f64::max).sqrt()
+}
+
+/// The skew matrix `[r]x` with `[r]x v = r x v`.
+pub fn skew(r: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -r.z, r.y, r.z, 0.0, -r.x, -r.y, r.x, 0.0)
+}

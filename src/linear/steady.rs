@@ -1,0 +1,236 @@
+//! The steady-state response at constant speed, order by order.
+
+use nalgebra::{DMatrix, DVector, Vector3};
+use num_complex::Complex64;
+
+use super::LinearModel;
+use crate::model::{rpm_to_rad_s, Model};
+use crate::tmm::{point_mass, spring, TransferMatrix};
+
+/// The response at one order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OrderResponse {
+    /// The order n.
+    pub order: f64,
+    /// Its frequency `n rpm / 60`, Hz.
+    pub frequency_hz: f64,
+    /// Each mount's transmitted acceleration phasor (receiver at the bottom point, along
+    /// `d`), m/s^2; zero for a fixed receiver.
+    pub transmitted_m_s2: Vec<Complex64>,
+    /// Each mount's bottom force phasor (force on the receiver along `d`), N.
+    pub bottom_force_n: Vec<Complex64>,
+    /// The engine's centre-of-mass acceleration phasor, m/s^2.
+    pub engine_acceleration_m_s2: Vector3<Complex64>,
+}
+
+/// The steady state at one speed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SteadyPoint {
+    /// Crank speed, rpm.
+    pub rpm: f64,
+    /// One entry per distinct order.
+    pub orders: Vec<OrderResponse>,
+}
+
+/// The RMS of a sum of harmonics of distinct frequencies: `sqrt(sum |a|^2 / 2)`.
+pub fn harmonic_rms(amplitudes: impl Iterator<Item = f64>) -> f64 {
+    amplitudes.map(|a| 0.5 * a * a).sum::<f64>().sqrt()
+}
+
+impl SteadyPoint {
+    /// Mount `i`'s transmitted acceleration RMS over all orders, m/s^2.
+    pub fn transmitted_rms_m_s2(&self, i: usize) -> f64 {
+        harmonic_rms(self.orders.iter().map(|o| o.transmitted_m_s2[i].norm()))
+    }
+
+    /// Mount `i`'s bottom force RMS (dynamic part) over all orders, N.
+    pub fn bottom_force_rms_n(&self, i: usize) -> f64 {
+        harmonic_rms(self.orders.iter().map(|o| o.bottom_force_n[i].norm()))
+    }
+
+    /// The RMS over all mounts: `sqrt(mean_i rms_i^2)`, m/s^2.
+    pub fn overall_transmitted_rms_m_s2(&self, mounts: usize) -> f64 {
+        ((0..mounts)
+            .map(|i| self.transmitted_rms_m_s2(i).powi(2))
+            .sum::<f64>()
+            / mounts as f64)
+            .sqrt()
+    }
+
+    /// The engine's centre-of-mass acceleration RMS (vector magnitude), m/s^2.
+    pub fn engine_rms_m_s2(&self) -> f64 {
+        harmonic_rms(
+            self.orders
+                .iter()
+                .map(|o| o.engine_acceleration_m_s2.norm()),
+        )
+    }
+}
+
+/// The transfer matrix of a chain without its end masses at `omega`:
+/// `S(k*_(N-1)) M(m_(N-1)) ... M(m_1) S(k*_0)`.
+fn inner_chain_matrix(
+    masses: &[f64],
+    stiffness: impl Iterator<Item = f64>,
+    dashpots: &[f64],
+    omega: f64,
+) -> TransferMatrix {
+    let mut t = point_mass(0.0, 0.0);
+    let last = masses.len() - 1;
+    for (j, (k, c)) in stiffness.zip(dashpots).enumerate() {
+        t = spring(Complex64::new(k, omega * c)) * t;
+        if j + 1 < last {
+            t = point_mass(masses[j + 1], omega) * t;
+        }
+    }
+    t
+}
+
+impl LinearModel {
+    /// The generalised force on the body DOFs of the rotors of one order at crank speed
+    /// `omega_rad_s`: `[F; r x F]` on the engine.
+    pub fn excitation(&self, model: &Model, order: f64, omega_rad_s: f64) -> DVector<Complex64> {
+        let mut f = DVector::zeros(self.dofs.bodies());
+        for r in model.rotors.iter().filter(|r| r.order == order) {
+            let force = r.force_phasor(omega_rad_s, model.speed.theta0_rad());
+            let lever = (r.point_m - model.engine.center_of_mass_m).map(|x| Complex64::new(x, 0.0));
+            let moment = lever.cross(&force);
+            for i in 0..3 {
+                f[i] += force[i];
+                f[3 + i] += moment[i];
+            }
+        }
+        f
+    }
+
+    /// The steady state at `rpm`, with the chains condensed through their transfer
+    /// matrices.
+    pub fn steady(&self, model: &Model, rpm: f64) -> SteadyPoint {
+        let omega = rpm_to_rad_s(rpm);
+        let nb = self.dofs.bodies();
+        let orders = model
+            .orders()
+            .into_iter()
+            .map(|order| {
+                let w = order * omega;
+                let mut z = DMatrix::<Complex64>::zeros(nb, nb);
+                for i in 0..nb {
+                    for j in 0..nb {
+                        z[(i, j)] = Complex64::new(
+                            self.body_stiffness[(i, j)] - w * w * self.body_mass[(i, j)],
+                            w * self.body_damping[(i, j)],
+                        );
+                    }
+                }
+                let mut condensed = Vec::with_capacity(model.mounts.len());
+                for (m, maps) in model.mounts.iter().zip(&self.mounts) {
+                    let t = inner_chain_matrix(
+                        m.chain.node_masses_kg(),
+                        m.chain.springs().iter().map(|s| s.stiffness_n_m),
+                        &m.dashpots_n_s_m,
+                        w,
+                    );
+                    let (a, b, d) = (t[(0, 0)], t[(0, 1)], t[(1, 1)]);
+                    let k_ee = -a / b;
+                    let k_en = Complex64::new(1.0, 0.0) / b;
+                    let k_nn = -d / b;
+                    let je = maps.engine_axial;
+                    for i in 0..6 {
+                        for j in 0..6 {
+                            z[(i, j)] += k_ee * je[i] * je[j];
+                        }
+                    }
+                    if let Some(jr) = maps.receiver_axial {
+                        for i in 0..6 {
+                            for j in 0..6 {
+                                z[(i, 6 + j)] += k_en * je[i] * jr[j];
+                                z[(6 + i, j)] += k_en * jr[i] * je[j];
+                                z[(6 + i, 6 + j)] += k_nn * jr[i] * jr[j];
+                            }
+                        }
+                    }
+                    condensed.push((k_en, k_nn));
+                }
+                let f = self.excitation(model, order, omega);
+                let x = z.lu().solve(&f).unwrap_or_else(|| DVector::zeros(nb));
+                let mut transmitted = Vec::new();
+                let mut bottom = Vec::new();
+                for (maps, (k_ne, k_nn)) in self.mounts.iter().zip(&condensed) {
+                    let u0: Complex64 = (0..6).map(|i| x[i] * maps.engine_axial[i]).sum();
+                    let un: Complex64 = match &maps.receiver_axial {
+                        Some(jr) => (0..6).map(|i| x[6 + i] * jr[i]).sum(),
+                        None => Complex64::new(0.0, 0.0),
+                    };
+                    transmitted.push(un * (-w * w));
+                    bottom.push(-(k_ne * u0 + k_nn * un));
+                }
+                OrderResponse {
+                    order,
+                    frequency_hz: w / std::f64::consts::TAU,
+                    transmitted_m_s2: transmitted,
+                    bottom_force_n: bottom,
+                    engine_acceleration_m_s2: Vector3::new(x[0], x[1], x[2])
+                        * Complex64::new(-w * w, 0.0),
+                }
+            })
+            .collect();
+        SteadyPoint { rpm, orders }
+    }
+
+    /// The steady state at `rpm` from the full, uncondensed system
+    /// `(K - Omega^2 M + i Omega C) q = F` (a dense solve: slow, for checks).
+    pub fn steady_full(&self, model: &Model, rpm: f64) -> SteadyPoint {
+        let omega = rpm_to_rad_s(rpm);
+        let n = self.dofs.total;
+        let nb = self.dofs.bodies();
+        let orders = model
+            .orders()
+            .into_iter()
+            .map(|order| {
+                let w = order * omega;
+                let z = DMatrix::<Complex64>::from_fn(n, n, |i, j| {
+                    Complex64::new(
+                        self.stiffness[(i, j)] - w * w * self.mass[(i, j)],
+                        w * self.damping[(i, j)],
+                    )
+                });
+                let mut f = DVector::zeros(n);
+                let fb = self.excitation(model, order, omega);
+                for i in 0..nb {
+                    f[i] = fb[i];
+                }
+                let x = z.lu().solve(&f).unwrap_or_else(|| DVector::zeros(n));
+                let mut transmitted = Vec::new();
+                let mut bottom = Vec::new();
+                for (mi, (m, maps)) in model.mounts.iter().zip(&self.mounts).enumerate() {
+                    let un: Complex64 = match &maps.receiver_axial {
+                        Some(jr) => (0..6).map(|i| x[6 + i] * jr[i]).sum(),
+                        None => Complex64::new(0.0, 0.0),
+                    };
+                    let len = self.dofs.chain_len[mi];
+                    let before: Complex64 = if len == 0 {
+                        (0..6).map(|i| x[i] * maps.engine_axial[i]).sum()
+                    } else {
+                        x[self.dofs.chain_start[mi] + len - 1]
+                    };
+                    let last = m.chain.springs().len() - 1;
+                    let k = Complex64::new(
+                        m.chain.springs()[last].stiffness_n_m,
+                        w * m.dashpots_n_s_m[last],
+                    );
+                    transmitted.push(un * (-w * w));
+                    bottom.push(k * (before - un));
+                }
+                OrderResponse {
+                    order,
+                    frequency_hz: w / std::f64::consts::TAU,
+                    transmitted_m_s2: transmitted,
+                    bottom_force_n: bottom,
+                    engine_acceleration_m_s2: Vector3::new(x[0], x[1], x[2])
+                        * Complex64::new(-w * w, 0.0),
+                }
+            })
+            .collect();
+        SteadyPoint { rpm, orders }
+    }
+}

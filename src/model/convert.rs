@@ -1,0 +1,591 @@
+//! `SceneFile` to `Model`: every check that needs only the file, with the field path.
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Matrix3, SymmetricEigen, Unit, Vector3};
+
+use super::{
+    in_plane_pair, Body, GroundSpring, Model, MountModel, Receiver, Rotor, RotorKind, SpeedProfile,
+    TimeSettings,
+};
+use crate::error::{Error, Result};
+use crate::mount::{LumpedChain, LumpingRule, MountLumping, SegmentLumping};
+use crate::scene::{
+    read_json, BodySpec, InertiaSpec, LumpEntry, LumpingSpec, MountFile, ReceiverSpec, SceneFile,
+    SpeedSpec,
+};
+
+/// Relative tolerance of the attachment geometry (alignment and length).
+const GEOMETRY_TOLERANCE: f64 = 1e-6;
+
+struct Ctx<'a> {
+    path: &'a Path,
+}
+
+impl Ctx<'_> {
+    fn err(&self, field: impl Into<String>, reason: impl Into<String>) -> Error {
+        Error::field(self.path, field, reason)
+    }
+
+    fn positive(&self, field: &str, v: f64) -> Result<f64> {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(field, format!("must be positive and finite (got {v})")))
+        }
+    }
+
+    fn non_negative(&self, field: &str, v: f64) -> Result<f64> {
+        if v.is_finite() && v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(field, format!("must be finite and not negative (got {v})")))
+        }
+    }
+
+    fn finite3(&self, field: &str, v: [f64; 3]) -> Result<Vector3<f64>> {
+        if v.iter().all(|x| x.is_finite()) {
+            Ok(Vector3::from(v))
+        } else {
+            Err(self.err(field, format!("must be finite (got {v:?})")))
+        }
+    }
+
+    fn unit(&self, field: &str, v: [f64; 3]) -> Result<Unit<Vector3<f64>>> {
+        let v = self.finite3(field, v)?;
+        if v.norm() == 0.0 {
+            return Err(self.err(field, "must be a non-zero vector"));
+        }
+        Ok(Unit::new_normalize(v))
+    }
+}
+
+impl Model {
+    /// Converts a scene read from `path` into the checked model. Mount files are resolved
+    /// relative to the scene's folder.
+    pub fn from_scene(scene: &SceneFile, path: &Path) -> Result<Model> {
+        let ctx = Ctx { path };
+        let mut warnings = Vec::new();
+        let gravity = ctx.finite3("gravity_m_s2", scene.gravity_m_s2)?;
+
+        // Rotors and speed.
+        let rotors = scene
+            .rotors
+            .iter()
+            .enumerate()
+            .map(|(i, r)| rotor(&ctx, i, r))
+            .collect::<Result<Vec<_>>>()?;
+        let speed = speed_profile(&ctx, &scene.speed, scene.initial_crank_angle_deg)?;
+        if rotors.is_empty() && speed.max_omega_rad_s() > 0.0 {
+            warnings.push(format!(
+                "{}: rotors: the list is empty, so the speed profile drives nothing",
+                path.display()
+            ));
+        }
+
+        // Mounts (their chains' end masses go to the bodies).
+        let engine_raw = body(&ctx, "engine", &scene.engine)?;
+        let receiver_points = match &scene.receiver {
+            ReceiverSpec::Fixed { points_m } => points_m.clone(),
+            ReceiverSpec::Body(b) => b.points_m.clone(),
+        };
+        let receiver_raw = match &scene.receiver {
+            ReceiverSpec::Fixed { .. } => None,
+            ReceiverSpec::Body(b) => Some(body(&ctx, "receiver.body", b)?),
+        };
+        if scene.mounts.is_empty() {
+            return Err(ctx.err("mounts", "a scene needs at least one mount"));
+        }
+        let mut mounts = Vec::new();
+        for (i, spec) in scene.mounts.iter().enumerate() {
+            let field = |f: &str| format!("mounts[{i}].{f}");
+            let mount_file = match (&spec.mount_file, &spec.mount) {
+                (Some(file), None) => {
+                    let mount_path = resolve(path, file);
+                    if same_file(&mount_path, path) {
+                        return Err(ctx.err(
+                            field("mount_file"),
+                            "is the scene file itself (a cyclic include)",
+                        ));
+                    }
+                    if !mount_path.is_file() {
+                        return Err(ctx.err(
+                            field("mount_file"),
+                            format!("no mount file at {}", mount_path.display()),
+                        ));
+                    }
+                    let parsed: MountFile = read_json(&mount_path)?;
+                    (parsed, Some(mount_path))
+                }
+                (None, Some(inline)) => (inline.clone(), None),
+                _ => {
+                    return Err(ctx.err(
+                        format!("mounts[{i}]"),
+                        "give exactly one of mount_file and mount",
+                    ))
+                }
+            };
+            let (file, mount_path) = mount_file;
+            let mount = file.to_mount(&spec.name).map_err(|e| match &mount_path {
+                Some(p) => Error::field(p, e.field, e.reason),
+                None => ctx.err(field(&format!("mount.{}", e.field)), e.reason),
+            })?;
+            let lumping = lumping(&ctx, i, &spec.lumping, &mount)?;
+            let chain = LumpedChain::of_mount(&mount, &lumping)
+                .map_err(|e| ctx.err(field(&format!("lumping.{}", e.field)), e.reason))?;
+            if let Some(f) = spec.lumping.f_max_hz {
+                let f_exc = max_excitation_hz(&rotors, &speed);
+                if f < f_exc {
+                    warnings.push(format!(
+                        "{}: {}: {f} Hz is below the highest excitation frequency {f_exc:.1} Hz",
+                        path.display(),
+                        field("lumping.f_max_hz")
+                    ));
+                }
+            }
+            let lateral =
+                ctx.non_negative(&field("lateral_stiffness_n_m"), spec.lateral_stiffness_n_m)?;
+            let f_ref = ctx.positive(&field("damping_reference_hz"), spec.damping_reference_hz)?;
+            let omega_ref = std::f64::consts::TAU * f_ref;
+            let engine_point = *scene
+                .engine
+                .points_m
+                .get(&spec.engine_point)
+                .ok_or_else(|| {
+                    ctx.err(
+                        field("engine_point"),
+                        format!("no point \"{}\" in engine.points_m", spec.engine_point),
+                    )
+                })?;
+            let receiver_point = *receiver_points.get(&spec.receiver_point).ok_or_else(|| {
+                ctx.err(
+                    field("receiver_point"),
+                    format!(
+                        "no point \"{}\" among the receiver's points_m",
+                        spec.receiver_point
+                    ),
+                )
+            })?;
+            let engine_point = ctx.finite3(&field("engine_point"), engine_point)?;
+            let receiver_point = ctx.finite3(&field("receiver_point"), receiver_point)?;
+            let axis = ctx.unit(&field("axis"), spec.axis)?;
+            let top = engine_raw.world_point(&engine_point);
+            let bottom = match &receiver_raw {
+                Some(b) => b.world_point(&receiver_point),
+                None => receiver_point,
+            };
+            let span = bottom - top;
+            let length = mount.length_m();
+            let off_axis = span.cross(&axis).norm();
+            if off_axis > GEOMETRY_TOLERANCE * length {
+                return Err(ctx.err(
+                    field("axis"),
+                    format!(
+                        "the attachment points are not on the axis: from the engine point {:?} to the receiver point {:?} (world) is {:?}, {:.6} m off the axis",
+                        top.as_slice(), bottom.as_slice(), span.as_slice(), off_axis
+                    ),
+                ));
+            }
+            if (span.norm() - length).abs() > GEOMETRY_TOLERANCE * length {
+                return Err(ctx.err(
+                    field("receiver_point"),
+                    format!(
+                        "the attachment points are {:.6} m apart but the mount is {:.6} m long",
+                        span.norm(),
+                        length
+                    ),
+                ));
+            }
+            mounts.push(MountModel {
+                name: spec.name.clone(),
+                dashpots_n_s_m: chain.dashpots_n_s_m(omega_ref),
+                mount,
+                lumping,
+                chain,
+                engine_point_m: engine_point,
+                receiver_point_m: receiver_point,
+                direction: Unit::new_normalize(span),
+                lateral_stiffness_n_m: lateral,
+                damping_reference_hz: f_ref,
+            });
+        }
+
+        let engine_masses: Vec<(f64, Vector3<f64>)> = mounts
+            .iter()
+            .map(|m| (m.chain.node_masses_kg()[0], m.engine_point_m))
+            .collect();
+        let engine = engine_raw.with_point_masses(&engine_masses);
+        let receiver = match (&scene.receiver, receiver_raw) {
+            (ReceiverSpec::Body(spec), Some(raw)) => {
+                let masses: Vec<(f64, Vector3<f64>)> = mounts
+                    .iter()
+                    .map(|m| {
+                        let nodes = m.chain.node_masses_kg();
+                        (nodes[nodes.len() - 1], m.receiver_point_m)
+                    })
+                    .collect();
+                let ground = spec
+                    .ground
+                    .iter()
+                    .enumerate()
+                    .map(|(i, g)| {
+                        let f = |s: &str| format!("receiver.body.ground[{i}].{s}");
+                        for (j, k) in g.stiffness_n_m.iter().enumerate() {
+                            ctx.non_negative(&format!("{}[{j}]", f("stiffness_n_m")), *k)?;
+                        }
+                        for (j, c) in g.damping_n_s_m.iter().enumerate() {
+                            ctx.non_negative(&format!("{}[{j}]", f("damping_n_s_m")), *c)?;
+                        }
+                        Ok(GroundSpring {
+                            point_m: ctx.finite3(&f("point_m"), g.point_m)?,
+                            stiffness_n_m: Vector3::from(g.stiffness_n_m),
+                            damping_n_s_m: Vector3::from(g.damping_n_s_m),
+                        })
+                    })
+                    .collect::<Result<Vec<_>>>()?;
+                Receiver::Body {
+                    body: raw.with_point_masses(&masses),
+                    ground,
+                }
+            }
+            _ => Receiver::Fixed,
+        };
+
+        let time = time_settings(&ctx, scene, max_excitation_hz(&rotors, &speed))?;
+        Ok(Model {
+            description: scene.description.clone(),
+            engine,
+            rotors,
+            speed,
+            mounts,
+            receiver,
+            gravity_m_s2: gravity,
+            time,
+            warnings,
+        })
+    }
+}
+
+fn max_excitation_hz(rotors: &[Rotor], speed: &SpeedProfile) -> f64 {
+    let max_order = rotors.iter().map(|r| r.order).fold(0.0, f64::max);
+    max_order * speed.max_omega_rad_s() / std::f64::consts::TAU
+}
+
+fn resolve(scene_path: &Path, file: &str) -> PathBuf {
+    let p = Path::new(file);
+    if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        scene_path.parent().unwrap_or(Path::new(".")).join(p)
+    }
+}
+
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => false,
+    }
+}
+
+fn body(ctx: &Ctx, field: &str, spec: &BodySpec) -> Result<Body> {
+    let f = |s: &str| format!("{field}.{s}");
+    let mass = ctx.positive(&f("mass_kg"), spec.mass_kg)?;
+    let inertia = match &spec.inertia {
+        InertiaSpec::UniformBox { size_m } => {
+            for (i, s) in size_m.iter().enumerate() {
+                ctx.positive(&format!("{}[{i}]", f("inertia.uniform_box.size_m")), *s)?;
+            }
+            let [a, b, c] = *size_m;
+            Matrix3::from_diagonal(&Vector3::new(
+                mass * (b * b + c * c) / 12.0,
+                mass * (a * a + c * c) / 12.0,
+                mass * (a * a + b * b) / 12.0,
+            ))
+        }
+        InertiaSpec::Tensor { kg_m2 } => {
+            let field = f("inertia.tensor.kg_m2");
+            let m = Matrix3::from_fn(|i, j| kg_m2[i][j]);
+            if m.iter().any(|x| !x.is_finite()) {
+                return Err(ctx.err(&field, "every entry must be finite"));
+            }
+            let scale = m.abs().max();
+            if (m - m.transpose()).abs().max() > 1e-9 * scale {
+                return Err(ctx.err(&field, "the tensor must be symmetric"));
+            }
+            let eig = SymmetricEigen::new(m);
+            let p = eig.eigenvalues;
+            if p.iter().any(|&x| x <= 0.0) {
+                return Err(ctx.err(
+                    &field,
+                    format!(
+                        "principal moments must be positive (got {:.6e}, {:.6e}, {:.6e})",
+                        p[0], p[1], p[2]
+                    ),
+                ));
+            }
+            for (i, j, k) in [(0, 1, 2), (1, 2, 0), (2, 0, 1)] {
+                if p[i] + p[j] < p[k] * (1.0 - 1e-12) {
+                    return Err(ctx.err(
+                        &field,
+                        format!(
+                            "principal moments {:.6e}, {:.6e}, {:.6e} kg m^2 break the triangle inequality ({:.6e} + {:.6e} < {:.6e}): no body has them",
+                            p[0], p[1], p[2], p[i], p[j], p[k]
+                        ),
+                    ));
+                }
+            }
+            m
+        }
+    };
+    Ok(Body {
+        mass_kg: mass,
+        inertia_kg_m2: inertia,
+        center_of_mass_m: ctx.finite3(&f("center_of_mass_m"), spec.center_of_mass_m)?,
+        position_m: ctx.finite3(&f("position_m"), spec.position_m)?,
+    })
+}
+
+fn rotor(ctx: &Ctx, i: usize, r: &crate::scene::RotorSpec) -> Result<Rotor> {
+    let f = |s: &str| format!("rotors[{i}].{s}");
+    let order = ctx.non_negative(&f("order"), r.order)?;
+    if !r.phase_deg.is_finite() {
+        return Err(ctx.err(f("phase_deg"), "must be finite"));
+    }
+    let unbalance = |needed: bool| -> Result<f64> {
+        match (r.unbalance_kg_m, needed) {
+            (Some(u), true) => ctx.non_negative(&f("unbalance_kg_m"), u),
+            (None, true) => {
+                Err(ctx.err(f("unbalance_kg_m"), format!("a {} rotor needs it", r.kind)))
+            }
+            (Some(_), false) => Err(ctx.err(
+                f("unbalance_kg_m"),
+                "a harmonic force has amplitude_n instead",
+            )),
+            (None, false) => Ok(0.0),
+        }
+    };
+    let (kind, unbalance_kg_m) = match r.kind.as_str() {
+        "rotating" => {
+            if r.direction.is_some() {
+                return Err(ctx.err(
+                    f("direction"),
+                    "a rotating rotor has an axis, not a direction",
+                ));
+            }
+            let axis = ctx.unit(
+                &f("axis"),
+                r.axis
+                    .ok_or_else(|| ctx.err(f("axis"), "a rotating rotor needs its axis"))?,
+            )?;
+            let (e1, e2) = in_plane_pair(&axis);
+            (RotorKind::Rotating { axis, e1, e2 }, unbalance(true)?)
+        }
+        "reciprocating" | "harmonic" => {
+            if r.axis.is_some() {
+                return Err(ctx.err(
+                    f("axis"),
+                    format!("a {} force has a direction, not an axis", r.kind),
+                ));
+            }
+            let direction = ctx.unit(
+                &f("direction"),
+                r.direction.ok_or_else(|| {
+                    ctx.err(
+                        f("direction"),
+                        format!("a {} force needs its direction", r.kind),
+                    )
+                })?,
+            )?;
+            if r.kind == "reciprocating" {
+                if r.amplitude_n.is_some() {
+                    return Err(ctx.err(f("amplitude_n"), "only a harmonic force has an amplitude"));
+                }
+                (RotorKind::Reciprocating { direction }, unbalance(true)?)
+            } else {
+                let amplitude_n = ctx.non_negative(
+                    &f("amplitude_n"),
+                    r.amplitude_n.ok_or_else(|| {
+                        ctx.err(f("amplitude_n"), "a harmonic force needs its amplitude")
+                    })?,
+                )?;
+                unbalance(false)?;
+                (
+                    RotorKind::Harmonic {
+                        direction,
+                        amplitude_n,
+                    },
+                    0.0,
+                )
+            }
+        }
+        other => {
+            return Err(ctx.err(
+                f("type"),
+                format!("unknown rotor type \"{other}\" (rotating, reciprocating or harmonic)"),
+            ))
+        }
+    };
+    Ok(Rotor {
+        name: if r.name.is_empty() {
+            format!("rotor{i}")
+        } else {
+            r.name.clone()
+        },
+        kind,
+        unbalance_kg_m,
+        order,
+        phase_rad: r.phase_deg.to_radians(),
+        point_m: ctx.finite3(&f("point_m"), r.point_m)?,
+    })
+}
+
+fn speed_profile(ctx: &Ctx, spec: &SpeedSpec, theta0_deg: f64) -> Result<SpeedProfile> {
+    if !theta0_deg.is_finite() {
+        return Err(ctx.err("initial_crank_angle_deg", "must be finite"));
+    }
+    let knots: Vec<(f64, f64)> = match spec {
+        SpeedSpec::ConstantRpm(rpm) => vec![(0.0, ctx.non_negative("speed.constant_rpm", *rpm)?)],
+        SpeedSpec::RunUp {
+            start_rpm,
+            end_rpm,
+            start_s,
+            end_s,
+        } => {
+            let a = ctx.non_negative("speed.run_up.start_rpm", *start_rpm)?;
+            let b = ctx.non_negative("speed.run_up.end_rpm", *end_rpm)?;
+            let t0 = ctx.non_negative("speed.run_up.start_s", *start_s)?;
+            let t1 = ctx.non_negative("speed.run_up.end_s", *end_s)?;
+            if t1 <= t0 {
+                return Err(ctx.err(
+                    "speed.run_up.end_s",
+                    format!("must be after start_s (got {t1} s, start_s {t0} s)"),
+                ));
+            }
+            vec![(t0, a), (t1, b)]
+        }
+        SpeedSpec::Table(rows) => {
+            if rows.is_empty() {
+                return Err(ctx.err("speed.table", "needs at least one [time_s, rpm] row"));
+            }
+            let mut knots = Vec::with_capacity(rows.len());
+            for (i, [t, rpm]) in rows.iter().enumerate() {
+                let t = ctx.non_negative(&format!("speed.table[{i}][0]"), *t)?;
+                let rpm = ctx.non_negative(&format!("speed.table[{i}][1]"), *rpm)?;
+                if let Some(&(t_prev, _)) = knots.last() {
+                    if t <= t_prev {
+                        return Err(ctx.err(
+                            format!("speed.table[{i}][0]"),
+                            format!("times must increase (got {t} s after {t_prev} s)"),
+                        ));
+                    }
+                }
+                knots.push((t, rpm));
+            }
+            knots
+        }
+    };
+    Ok(SpeedProfile::new(&knots, theta0_deg.to_radians()))
+}
+
+fn lumping(
+    ctx: &Ctx,
+    i: usize,
+    spec: &LumpingSpec,
+    mount: &crate::mount::Mount,
+) -> Result<MountLumping> {
+    let field = format!("mounts[{i}].lumping");
+    match (spec.f_max_hz, &spec.cell) {
+        (Some(f), None) => {
+            if !spec.engine_end.is_empty() || !spec.receiver_end.is_empty() {
+                return Err(ctx.err(&field, "give f_max_hz or explicit counts, not both"));
+            }
+            let f = ctx.positive(&format!("{field}.f_max_hz"), f)?;
+            Ok(MountLumping::automatic(mount, &LumpingRule::for_f_max(f)))
+        }
+        (None, Some(cell)) => {
+            let entries = |group: &str, list: &[LumpEntry]| -> Result<Vec<SegmentLumping>> {
+                list.iter()
+                    .enumerate()
+                    .map(|(j, e)| match e {
+                        LumpEntry::Count(0) => Err(ctx.err(
+                            format!("{field}.{group}[{j}]"),
+                            "an element count must be at least 1 (use \"rigid\" for a rigid mass)",
+                        )),
+                        LumpEntry::Count(n) => Ok(SegmentLumping::Elements(*n)),
+                        LumpEntry::Word(w) if w == "rigid" => Ok(SegmentLumping::Rigid),
+                        LumpEntry::Word(w) => Err(ctx.err(
+                            format!("{field}.{group}[{j}]"),
+                            format!("expected an element count or \"rigid\" (got \"{w}\")"),
+                        )),
+                    })
+                    .collect()
+            };
+            let lumping = MountLumping {
+                engine_end: entries("engine_end", &spec.engine_end)?,
+                cell: entries("cell", cell)?,
+                receiver_end: entries("receiver_end", &spec.receiver_end)?,
+            };
+            lumping
+                .check(mount)
+                .map_err(|e| ctx.err(format!("{field}.{}", e.field), e.reason))?;
+            Ok(lumping)
+        }
+        (Some(_), Some(_)) => Err(ctx.err(&field, "give f_max_hz or explicit counts, not both")),
+        (None, None) => Err(ctx.err(&field, "give f_max_hz or explicit counts (cell: [...])")),
+    }
+}
+
+fn time_settings(ctx: &Ctx, scene: &SceneFile, max_excitation_hz: f64) -> Result<TimeSettings> {
+    let t = &scene.time;
+    let duration = ctx.positive("time.duration_s", t.duration_s)?;
+    let dt = ctx.positive("time.dt_s", t.dt_s)?;
+    let chain_max = ctx.positive("time.chain_substep_max_s", t.chain_substep_max_s)?;
+    let rate = ctx.positive("time.record_rate_hz", t.record_rate_hz)?;
+    let from = ctx.non_negative("time.metrics_from_s", t.metrics_from_s)?;
+    if from >= duration {
+        return Err(ctx.err(
+            "time.metrics_from_s",
+            format!("the metric window starts at {from} s, not before the end of the run at {duration} s"),
+        ));
+    }
+    if rate < 2.5 * max_excitation_hz {
+        return Err(ctx.err(
+            "time.record_rate_hz",
+            format!(
+                "{rate} Hz is below 2.5 times the highest excitation frequency {max_excitation_hz:.1} Hz (at least {:.1} Hz)",
+                2.5 * max_excitation_hz
+            ),
+        ));
+    }
+    let every = (1.0 / (rate * dt)).round();
+    if every < 1.0 || ((1.0 / (every * dt)) - rate).abs() > 1e-6 * rate {
+        return Err(ctx.err(
+            "time.record_rate_hz",
+            format!("{rate} Hz must be 1/dt_s divided by a whole number (dt_s = {dt} s)"),
+        ));
+    }
+    let test_window_s = match (t.test_duration_s, t.test_metrics_from_s) {
+        (None, None) => None,
+        (Some(d), f) => {
+            let d = ctx.positive("time.test_duration_s", d)?;
+            let f = ctx.non_negative("time.test_metrics_from_s", f.unwrap_or(from.min(0.5 * d)))?;
+            if f >= d {
+                return Err(ctx.err(
+                    "time.test_metrics_from_s",
+                    format!("must be before test_duration_s ({f} s, {d} s)"),
+                ));
+            }
+            Some((d, f))
+        }
+        (None, Some(_)) => return Err(ctx.err("time.test_metrics_from_s", "needs test_duration_s")),
+    };
+    Ok(TimeSettings {
+        duration_s: duration,
+        dt_s: dt,
+        chain_substeps: (dt / chain_max).ceil().max(1.0) as usize,
+        record_rate_hz: 1.0 / (every * dt),
+        record_every: every as usize,
+        metrics_from_s: from,
+        test_window_s,
+    })
+}

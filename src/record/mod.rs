@@ -1,0 +1,132 @@
+//! Outputs of a run: the [`Recorder`] trait the simulation's driver loop feeds, and its
+//! implementations (MCAP files, the Rerun viewer, the metrics).
+//!
+//! The loop decimates to the recording rate and calls [`Recorder::record`] with one
+//! [`Sample`] per recorded instant; recorders never see the integrator's steps. Every
+//! recorder is finished exactly once, with the run's [`RunOutcome`], also when the run fails
+//! or is interrupted, so that what it wrote up to then stays valid.
+
+pub mod mcap;
+
+use serde::Serialize;
+
+use crate::error::Result;
+
+/// The state of a rigid body at one instant, world frame, SI units.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct BodySample {
+    /// Position of the body's frame origin, m.
+    pub position_m: [f64; 3],
+    /// Orientation quaternion `[x, y, z, w]`.
+    pub orientation_xyzw: [f64; 4],
+    /// Velocity of the centre of mass, m/s.
+    pub linear_velocity_m_s: [f64; 3],
+    /// Angular velocity, rad/s.
+    pub angular_velocity_rad_s: [f64; 3],
+    /// Acceleration of the centre of mass, m/s^2.
+    pub linear_acceleration_m_s2: [f64; 3],
+    /// Angular acceleration, rad/s^2.
+    pub angular_acceleration_rad_s2: [f64; 3],
+}
+
+/// What one mount passes to the receiver at one instant.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct MountSample {
+    /// Receiver acceleration at the mount's bottom point along the mount axis (the
+    /// transmitted acceleration), m/s^2.
+    pub transmitted_acceleration_m_s2: f64,
+    /// Force in the mount's bottom spring (compression positive, static preload included), N.
+    pub bottom_force_n: f64,
+}
+
+/// One recorded instant.
+#[derive(Debug, Clone, Copy)]
+pub struct Sample<'a> {
+    /// Simulated time, s.
+    pub time_s: f64,
+    /// Crank angle theta, rad.
+    pub crank_angle_rad: f64,
+    /// Crank speed, rpm.
+    pub rpm: f64,
+    /// The engine block.
+    pub engine: BodySample,
+    /// The receiver, unless it is fixed.
+    pub receiver: Option<BodySample>,
+    /// One entry per mount, in the scene's order.
+    pub mounts: &'a [MountSample],
+    /// Each rotor's force on the engine, N, world frame, in the scene's order.
+    pub rotor_forces_n: &'a [[f64; 3]],
+    /// Each mount's chain node displacements along its axis from the unloaded state, m.
+    pub node_displacements_m: &'a [Vec<f64>],
+}
+
+/// The lumped chain of one mount, for metadata.
+#[derive(Debug, Clone, Serialize)]
+pub struct ChainInfo {
+    /// The mount's name in the scene.
+    pub mount: String,
+    /// Element counts per cell segment ("rigid" or a number).
+    pub element_counts: Vec<String>,
+    /// Node masses, kg, engine side first.
+    pub node_masses_kg: Vec<f64>,
+    /// Spring stiffnesses, N/m.
+    pub stiffness_n_m: Vec<f64>,
+    /// Dashpots, N s/m.
+    pub dashpots_n_s_m: Vec<f64>,
+}
+
+/// What a recorder learns before the first sample.
+#[derive(Debug, Clone)]
+pub struct RunInfo {
+    /// The scene file's path as given.
+    pub scene_path: String,
+    /// The scene file's text as given.
+    pub scene_text: String,
+    /// Mount names, in order.
+    pub mount_names: Vec<String>,
+    /// Rotor names, in order.
+    pub rotor_names: Vec<String>,
+    /// Whether the receiver is a body (else fixed).
+    pub receiver_is_body: bool,
+    /// Each mount's chain.
+    pub chains: Vec<ChainInfo>,
+    /// The recording rate, Hz.
+    pub record_rate_hz: f64,
+    /// The simulated duration, s.
+    pub duration_s: f64,
+    /// mountsim's version.
+    pub version: String,
+}
+
+/// How a run ended.
+#[derive(Debug, Clone)]
+pub enum RunOutcome {
+    /// It ran to the end; the summary metrics as JSON.
+    Completed {
+        /// The summary.
+        summary: serde_json::Value,
+    },
+    /// It stopped on an error at `time_s`.
+    Failed {
+        /// Simulated time, s.
+        time_s: f64,
+        /// The error.
+        message: String,
+    },
+    /// It was interrupted (SIGINT) at `time_s`.
+    Interrupted {
+        /// Simulated time, s.
+        time_s: f64,
+    },
+}
+
+/// An observer of a run (STYLE.md point 7): started once, fed each recorded sample,
+/// finished once.
+pub trait Recorder {
+    /// Called once before the first sample.
+    fn start(&mut self, info: &RunInfo) -> Result<()>;
+    /// Called for each recorded instant, in time order.
+    fn record(&mut self, sample: &Sample<'_>) -> Result<()>;
+    /// Called once at the end, however the run ended.
+    fn finish(&mut self, outcome: &RunOutcome) -> Result<()>;
+}

@@ -1,0 +1,685 @@
+//! The time loop: the engine and the receiver are rapier3d (f64) rigid bodies; each mount's
+//! lumped chain is integrated by mountsim's own symplectic Euler in sub-steps.
+//!
+//! # Why this design
+//!
+//! Measurements on the standard scene (the issue that introduced this module) compared three
+//! designs: every chain node a rapier body (exact but unstable above dt ~9e-5, ~14 us per
+//! step); rapier's implicit springs (they lose 2-20 % amplitude at 300-1000 Hz: numerical
+//! damping that would fake isolation); and this one, rapier for the two rigid bodies with
+//! each chain integrated explicitly and coupled through its end forces, which is as exact as
+//! the first at a fraction of the cost. rapier integrates the bodies with one solver
+//! iteration (`num_solver_iterations = 1`, since more sub-steps with forces held fixed would
+//! break symplectic Euler), sleeping off, and no colliders: our forces are the only ones.
+//!
+//! # One step (of `dt`)
+//!
+//! 1. *Kinematics.* From each body's pose and velocity, the attachment points' displacement
+//!    from the reference and velocity, world frame.
+//! 2. *Chains.* Each chain is advanced over the step in `chain_substeps` symplectic-Euler
+//!    sub-steps, its end nodes following the attachments linearly (`u + tau v`); the average
+//!    compression of its end springs is the force it puts on the bodies, along `d`.
+//! 3. *Body forces.* Lateral springs, ground springs and dashpots, and the rotor forces at
+//!    the crank state of this instant, are added with `reset_forces`/`reset_torques` then
+//!    `add_force_at_point` (rapier never clears user forces by itself).
+//! 4. *Accelerations.* The true rigid-body accelerations follow from the same forces:
+//!    `a = F/m + g`, `alpha = I^-1 (tau - omega x I omega)`, and at a point
+//!    `a_P = a + alpha x r + omega x (omega x r)`. They are what the metrics use.
+//! 5. *Record* (every `record_every` steps), *step rapier*, *check* every body and chain node
+//!    for non-finite values or motions beyond a physical bound.
+//!
+//! With `chain_substeps = 1` the whole system is one symplectic-Euler step.
+
+mod chain;
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use nalgebra::{DVector, UnitQuaternion, Vector3};
+use rapier3d_f64::prelude::*;
+
+pub use chain::{ChainState, EndForces};
+
+use crate::error::{Error, Result};
+use crate::linear::LinearModel;
+use crate::model::{Body, Model, Receiver};
+use crate::record::{BodySample, ChainInfo, MountSample, Recorder, RunInfo, RunOutcome, Sample};
+
+/// glam (rapier's math) from nalgebra. The only place the two meet.
+fn to_glam(v: &Vector3<f64>) -> Vector {
+    Vector::new(v.x, v.y, v.z)
+}
+
+/// nalgebra from glam.
+fn to_na(v: Vector) -> Vector3<f64> {
+    Vector3::new(v.x, v.y, v.z)
+}
+
+/// Largest displacement of a body from its reference before the run is declared unstable, m.
+const BODY_BOUND_M: f64 = 1.0;
+
+/// One body's forces for a step, accumulated about its centre of mass.
+#[derive(Debug, Clone, Copy, Default)]
+struct Wrench {
+    force: Vector3<f64>,
+    torque: Vector3<f64>,
+}
+
+/// Options of a run.
+#[derive(Default)]
+pub struct RunOptions<'a> {
+    /// Set from another thread (SIGINT) to stop the run; recorders are finished as
+    /// interrupted.
+    pub interrupt: Option<&'a AtomicBool>,
+    /// Called with the simulated time now and then (every ~1 % of the run).
+    pub progress: Option<&'a (dyn Fn(f64) + Sync)>,
+    /// Pass the chain node displacements to the recorders.
+    pub node_displacements: bool,
+    /// The scene file's path and text, for the recorders' metadata.
+    pub scene_path: String,
+    /// The scene text.
+    pub scene_text: String,
+}
+
+/// The state of a run: rapier's world and the chains.
+pub struct Simulation<'m> {
+    model: &'m Model,
+    pipeline: PhysicsPipeline,
+    params: IntegrationParameters,
+    islands: IslandManager,
+    broad_phase: BroadPhaseBvh,
+    narrow_phase: NarrowPhase,
+    bodies: RigidBodySet,
+    colliders: ColliderSet,
+    impulse_joints: ImpulseJointSet,
+    multibody_joints: MultibodyJointSet,
+    soft_bodies: SoftBodySet,
+    ccd: CCDSolver,
+    engine: RigidBodyHandle,
+    receiver: Option<RigidBodyHandle>,
+    chains: Vec<ChainState>,
+    /// Reference (unloaded) world positions of each mount's top and bottom points.
+    references: Vec<(Vector3<f64>, Vector3<f64>)>,
+    step_index: u64,
+    last: StepOutputs,
+}
+
+/// What one step computed, for the recorders and tests.
+#[derive(Debug, Clone, Default)]
+pub struct StepOutputs {
+    /// Time at the start of the step, s.
+    pub time_s: f64,
+    /// Crank angle, rad, speed, rpm.
+    pub crank_angle_rad: f64,
+    /// Crank speed, rpm.
+    pub rpm: f64,
+    /// Engine state.
+    pub engine: BodySample,
+    /// Receiver state, if a body.
+    pub receiver: Option<BodySample>,
+    /// Per-mount outputs.
+    pub mounts: Vec<MountSample>,
+    /// Per-rotor force, world, N.
+    pub rotor_forces_n: Vec<[f64; 3]>,
+}
+
+impl<'m> Simulation<'m> {
+    /// Builds rapier's world at the static equilibrium of `model`.
+    pub fn new(model: &'m Model) -> Result<Self> {
+        let linear = LinearModel::assemble(model);
+        let q = linear.static_equilibrium()?;
+        Ok(Self::at_state(model, &linear, &q))
+    }
+
+    /// Builds rapier's world with the linear-model displacement `q` from the reference (all
+    /// velocities zero).
+    pub fn at_state(model: &'m Model, linear: &LinearModel, q: &DVector<f64>) -> Self {
+        let mut bodies = RigidBodySet::new();
+        let colliders = ColliderSet::new();
+        let mut insert = |b: &Body, offset: usize| {
+            let x = Vector3::new(q[offset], q[offset + 1], q[offset + 2]);
+            let theta = Vector3::new(q[offset + 3], q[offset + 4], q[offset + 5]);
+            let rotation = UnitQuaternion::from_scaled_axis(theta);
+            // The frame origin moves with the centre of mass and turns about it.
+            let origin = b.world_com() + x - rotation * b.center_of_mass_m;
+            let mp = MassProperties::with_inertia_matrix(
+                to_glam(&b.center_of_mass_m),
+                b.mass_kg,
+                Matrix::from_cols_array(&[
+                    b.inertia_kg_m2[(0, 0)],
+                    b.inertia_kg_m2[(1, 0)],
+                    b.inertia_kg_m2[(2, 0)],
+                    b.inertia_kg_m2[(0, 1)],
+                    b.inertia_kg_m2[(1, 1)],
+                    b.inertia_kg_m2[(2, 1)],
+                    b.inertia_kg_m2[(0, 2)],
+                    b.inertia_kg_m2[(1, 2)],
+                    b.inertia_kg_m2[(2, 2)],
+                ]),
+            );
+            let q = rotation.quaternion();
+            let body = RigidBodyBuilder::dynamic()
+                .pose(Pose::from_parts(
+                    to_glam(&origin),
+                    Rotation::from_xyzw(q.i, q.j, q.k, q.w),
+                ))
+                .additional_mass_properties(mp)
+                .can_sleep(false)
+                .allow_fast_rotation(true)
+                .build();
+            bodies.insert(body)
+        };
+        let engine = insert(&model.engine, 0);
+        let receiver = match &model.receiver {
+            Receiver::Body { body, .. } => Some(insert(body, 6)),
+            Receiver::Fixed => None,
+        };
+        for h in [Some(engine), receiver].into_iter().flatten() {
+            if let Some(b) = bodies.get_mut(h) {
+                b.recompute_mass_properties_from_colliders(&colliders);
+            }
+        }
+        let mut chains = Vec::new();
+        let mut references = Vec::new();
+        for (mi, m) in model.mounts.iter().enumerate() {
+            let maps = &linear.mounts[mi];
+            let n = m.chain.node_masses_kg().len();
+            let mut u = vec![0.0; n];
+            u[0] = (0..6).map(|i| maps.engine_axial[i] * q[i]).sum();
+            if let Some(jr) = &maps.receiver_axial {
+                u[n - 1] = (0..6).map(|i| jr[i] * q[6 + i]).sum();
+            }
+            for j in 1..n - 1 {
+                u[j] = q[linear.dofs.chain_start[mi] + j - 1];
+            }
+            chains.push(ChainState::new(m, u, model.gravity_m_s2.dot(&m.direction)));
+            references.push((
+                model.engine.world_point(&m.engine_point_m),
+                model.receiver_world_point(m),
+            ));
+        }
+        let params = IntegrationParameters {
+            dt: model.time.dt_s,
+            num_solver_iterations: 1,
+            normalized_max_linear_velocity: Real::MAX,
+            ..IntegrationParameters::default()
+        };
+        Simulation {
+            model,
+            pipeline: PhysicsPipeline::new(),
+            params,
+            islands: IslandManager::new(),
+            broad_phase: BroadPhaseBvh::new(),
+            narrow_phase: NarrowPhase::new(),
+            bodies,
+            colliders,
+            impulse_joints: ImpulseJointSet::new(),
+            multibody_joints: MultibodyJointSet::new(),
+            soft_bodies: SoftBodySet::new(),
+            ccd: CCDSolver::new(),
+            engine,
+            receiver,
+            chains,
+            references,
+            step_index: 0,
+            last: StepOutputs::default(),
+        }
+    }
+
+    /// Simulated time, s.
+    pub fn time_s(&self) -> f64 {
+        self.step_index as f64 * self.model.time.dt_s
+    }
+
+    /// The chains' states.
+    pub fn chains(&self) -> &[ChainState] {
+        &self.chains
+    }
+
+    /// What the last step computed (the state at its start).
+    pub fn last_outputs(&self) -> &StepOutputs {
+        &self.last
+    }
+
+    /// The world position of a body-frame point of the engine (or the receiver).
+    fn point_state(
+        &self,
+        handle: RigidBodyHandle,
+        local: &Vector3<f64>,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let b = &self.bodies[handle];
+        let p = to_na(b.position().transform_point(to_glam(local)));
+        let com = to_na(b.center_of_mass());
+        let v = to_na(b.linvel()) + to_na(b.angvel()).cross(&(p - com));
+        (p, v)
+    }
+
+    /// One step of `dt`.
+    pub fn step(&mut self) -> Result<()> {
+        let model = self.model;
+        let t = self.time_s();
+        let dt = model.time.dt_s;
+        let substeps = model.time.chain_substeps;
+        let h = dt / substeps as f64;
+        let mut engine_wrench = Wrench::default();
+        let mut receiver_wrench = Wrench::default();
+        let engine_com = to_na(self.bodies[self.engine].center_of_mass());
+        let receiver_com = self
+            .receiver
+            .map(|r| to_na(self.bodies[r].center_of_mass()));
+        let mut applied: Vec<(bool, Vector3<f64>, Vector3<f64>)> = Vec::with_capacity(16);
+        let mut add = |on_engine: bool,
+                       f: Vector3<f64>,
+                       p: Vector3<f64>,
+                       ew: &mut Wrench,
+                       rw: &mut Wrench| {
+            let (w, com) = if on_engine {
+                (ew, engine_com)
+            } else {
+                (rw, receiver_com.unwrap_or_default())
+            };
+            w.force += f;
+            w.torque += (p - com).cross(&f);
+            applied.push((on_engine, f, p));
+        };
+
+        let mut mount_samples = Vec::with_capacity(model.mounts.len());
+        for (mi, m) in model.mounts.iter().enumerate() {
+            let d = m.direction.into_inner();
+            let (top_ref, bottom_ref) = self.references[mi];
+            let (pe, ve) = self.point_state(self.engine, &m.engine_point_m);
+            let (pr, vr) = match self.receiver {
+                Some(r) => self.point_state(r, &m.receiver_point_m),
+                None => (bottom_ref, Vector3::zeros()),
+            };
+            let top = ((pe - top_ref).dot(&d), ve.dot(&d));
+            let bottom = ((pr - bottom_ref).dot(&d), vr.dot(&d));
+            let ends = self.chains[mi].advance(top, bottom, h, substeps);
+            add(
+                true,
+                -d * ends.top_n,
+                pe,
+                &mut engine_wrench,
+                &mut receiver_wrench,
+            );
+            let delta = (pe - top_ref) - (pr - bottom_ref);
+            let lateral = -(delta - d * delta.dot(&d)) * m.lateral_stiffness_n_m;
+            add(true, lateral, pe, &mut engine_wrench, &mut receiver_wrench);
+            if self.receiver.is_some() {
+                add(
+                    false,
+                    d * ends.bottom_n,
+                    pr,
+                    &mut engine_wrench,
+                    &mut receiver_wrench,
+                );
+                add(
+                    false,
+                    -lateral,
+                    pr,
+                    &mut engine_wrench,
+                    &mut receiver_wrench,
+                );
+            }
+            mount_samples.push((
+                MountSample {
+                    transmitted_acceleration_m_s2: 0.0,
+                    bottom_force_n: ends.bottom_n,
+                },
+                pr,
+            ));
+        }
+        if let (Receiver::Body { body, ground }, Some(r)) = (&model.receiver, self.receiver) {
+            for g in ground {
+                let (p, v) = self.point_state(r, &g.point_m);
+                let delta = p - body.world_point(&g.point_m);
+                let f = -delta.component_mul(&g.stiffness_n_m) - v.component_mul(&g.damping_n_s_m);
+                add(false, f, p, &mut engine_wrench, &mut receiver_wrench);
+            }
+        }
+        let (theta, omega, omega_dot) = model.speed.state(t);
+        let engine_rotation = to_na_rotation(self.bodies[self.engine].rotation());
+        let engine_pose = *self.bodies[self.engine].position();
+        let mut rotor_forces = Vec::with_capacity(model.rotors.len());
+        for r in &model.rotors {
+            let f = engine_rotation * r.force_n(theta, omega, omega_dot);
+            let p = to_na(engine_pose.transform_point(to_glam(&r.point_m)));
+            add(true, f, p, &mut engine_wrench, &mut receiver_wrench);
+            rotor_forces.push([f.x, f.y, f.z]);
+        }
+
+        for (handle, on_engine) in [(Some(self.engine), true), (self.receiver, false)] {
+            let Some(handle) = handle else { continue };
+            let b = &mut self.bodies[handle];
+            b.reset_forces(false);
+            b.reset_torques(false);
+            for (e, f, p) in &applied {
+                if *e == on_engine {
+                    b.add_force_at_point(to_glam(f), to_glam(p), true);
+                }
+            }
+        }
+
+        // True accelerations from the same forces (before rapier moves anything).
+        let engine_sample = self.body_sample(self.engine, &engine_wrench);
+        let receiver_sample = self.receiver.map(|r| self.body_sample(r, &receiver_wrench));
+        let mounts: Vec<MountSample> = mount_samples
+            .into_iter()
+            .zip(&model.mounts)
+            .map(|((mut s, p), m)| {
+                if let (Some(r), Some(rs)) = (self.receiver, &receiver_sample) {
+                    let com = to_na(self.bodies[r].center_of_mass());
+                    let w = Vector3::from(rs.angular_velocity_rad_s);
+                    let alpha = Vector3::from(rs.angular_acceleration_rad_s2);
+                    let a = Vector3::from(rs.linear_acceleration_m_s2);
+                    let rr = p - com;
+                    let a_p = a + alpha.cross(&rr) + w.cross(&w.cross(&rr));
+                    s.transmitted_acceleration_m_s2 = a_p.dot(&m.direction);
+                }
+                s
+            })
+            .collect();
+        self.last = StepOutputs {
+            time_s: t,
+            crank_angle_rad: theta,
+            rpm: omega * 60.0 / std::f64::consts::TAU,
+            engine: engine_sample,
+            receiver: receiver_sample,
+            mounts,
+            rotor_forces_n: rotor_forces,
+        };
+
+        self.pipeline.step(
+            to_glam(&model.gravity_m_s2),
+            &self.params,
+            &mut self.islands,
+            &mut self.broad_phase,
+            &mut self.narrow_phase,
+            &mut self.bodies,
+            &mut self.colliders,
+            &mut self.impulse_joints,
+            &mut self.multibody_joints,
+            &mut self.soft_bodies,
+            &mut self.ccd,
+            &(),
+            &(),
+        );
+        self.step_index += 1;
+        self.check(t + dt)
+    }
+
+    fn body_sample(&self, handle: RigidBodyHandle, wrench: &Wrench) -> BodySample {
+        let b = &self.bodies[handle];
+        let mass = b.mass();
+        let g = self.model.gravity_m_s2;
+        let w = to_na(b.angvel());
+        let inv_inertia = b.mass_properties().effective_world_inv_inertia;
+        let inertia = b.mass_properties().effective_angular_inertia();
+        let iw = to_na(inertia * to_glam(&w));
+        let alpha = to_na(inv_inertia * to_glam(&(wrench.torque - w.cross(&iw))));
+        let a = wrench.force / mass + g;
+        let pose = b.position();
+        let v = to_na(b.linvel());
+        BodySample {
+            position_m: [pose.translation.x, pose.translation.y, pose.translation.z],
+            orientation_xyzw: [
+                pose.rotation.x,
+                pose.rotation.y,
+                pose.rotation.z,
+                pose.rotation.w,
+            ],
+            linear_velocity_m_s: [v.x, v.y, v.z],
+            angular_velocity_rad_s: [w.x, w.y, w.z],
+            linear_acceleration_m_s2: [a.x, a.y, a.z],
+            angular_acceleration_rad_s2: [alpha.x, alpha.y, alpha.z],
+        }
+    }
+
+    fn check(&self, t: f64) -> Result<()> {
+        let unstable = |body: String, quantity: String| Error::Unstable {
+            time_s: t,
+            body,
+            quantity,
+        };
+        for (handle, name, body) in [
+            (Some(self.engine), "engine", Some(&self.model.engine)),
+            (
+                self.receiver,
+                "receiver",
+                match &self.model.receiver {
+                    Receiver::Body { body, .. } => Some(body),
+                    Receiver::Fixed => None,
+                },
+            ),
+        ] {
+            let (Some(h), Some(model_body)) = (handle, body) else {
+                continue;
+            };
+            let b = &self.bodies[h];
+            let p = to_na(b.translation());
+            let v = to_na(b.linvel());
+            let w = to_na(b.angvel());
+            if !(p
+                .iter()
+                .chain(v.iter())
+                .chain(w.iter())
+                .all(|x| x.is_finite()))
+            {
+                return Err(unstable(
+                    name.into(),
+                    format!(
+                        "non-finite state (position {:?}, velocity {:?})",
+                        p.as_slice(),
+                        v.as_slice()
+                    ),
+                ));
+            }
+            let moved = (p - model_body.position_m).norm();
+            if moved > BODY_BOUND_M {
+                return Err(unstable(
+                    name.into(),
+                    format!("displacement {moved:.3e} m beyond the bound of {BODY_BOUND_M} m"),
+                ));
+            }
+        }
+        for (m, c) in self.model.mounts.iter().zip(&self.chains) {
+            if let Some((node, u)) = c.first_bad_node(m.mount.length_m()) {
+                return Err(unstable(
+                    format!("mount {} chain node {node}", m.name),
+                    format!("axial displacement {u:.3e} m (non-finite or beyond the mount length {:.3} m)", m.mount.length_m()),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Total mechanical energy: kinetic (bodies and chain nodes) plus elastic (chains,
+    /// lateral and ground springs) plus gravitational, relative to the unloaded reference, J.
+    pub fn mechanical_energy_j(&self) -> f64 {
+        let model = self.model;
+        let g = model.gravity_m_s2;
+        let mut e = 0.0;
+        for (handle, body) in [
+            (Some(self.engine), Some(&model.engine)),
+            (
+                self.receiver,
+                match &model.receiver {
+                    Receiver::Body { body, .. } => Some(body),
+                    Receiver::Fixed => None,
+                },
+            ),
+        ] {
+            let (Some(h), Some(mb)) = (handle, body) else {
+                continue;
+            };
+            let b = &self.bodies[h];
+            e += b.kinetic_energy();
+            let com = to_na(b.center_of_mass());
+            e -= b.mass() * g.dot(&(com - mb.world_com()));
+        }
+        for (mi, (m, c)) in model.mounts.iter().zip(&self.chains).enumerate() {
+            e += c.elastic_energy_j() + c.kinetic_energy_j() + c.gravity_energy_j();
+            let d = m.direction.into_inner();
+            let (top_ref, bottom_ref) = self.references[mi];
+            let (pe, _) = self.point_state(self.engine, &m.engine_point_m);
+            let pr = match self.receiver {
+                Some(r) => self.point_state(r, &m.receiver_point_m).0,
+                None => bottom_ref,
+            };
+            let delta = (pe - top_ref) - (pr - bottom_ref);
+            let lateral = delta - d * delta.dot(&d);
+            e += 0.5 * m.lateral_stiffness_n_m * lateral.norm_squared();
+        }
+        if let (Receiver::Body { body, ground }, Some(r)) = (&model.receiver, self.receiver) {
+            for gs in ground {
+                let (p, _) = self.point_state(r, &gs.point_m);
+                let delta = p - body.world_point(&gs.point_m);
+                e += 0.5 * delta.component_mul(&delta).dot(&gs.stiffness_n_m);
+            }
+        }
+        e
+    }
+
+    /// The engine's centre of mass, world, m.
+    pub fn engine_com_m(&self) -> Vector3<f64> {
+        to_na(self.bodies[self.engine].center_of_mass())
+    }
+
+    /// The receiver's centre of mass, world, m (None if fixed).
+    pub fn receiver_com_m(&self) -> Option<Vector3<f64>> {
+        self.receiver
+            .map(|r| to_na(self.bodies[r].center_of_mass()))
+    }
+}
+
+fn to_na_rotation(q: &Rotation) -> UnitQuaternion<f64> {
+    UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(q.w, q.x, q.y, q.z))
+}
+
+/// What a finished run reports.
+#[derive(Debug, Clone)]
+pub struct RunStats {
+    /// Steps taken.
+    pub steps: u64,
+    /// Samples recorded.
+    pub samples: u64,
+    /// Simulated time reached, s.
+    pub time_s: f64,
+}
+
+/// The run's metadata for the recorders.
+pub fn run_info(model: &Model, options: &RunOptions) -> RunInfo {
+    RunInfo {
+        scene_path: options.scene_path.clone(),
+        scene_text: options.scene_text.clone(),
+        mount_names: model.mounts.iter().map(|m| m.name.clone()).collect(),
+        rotor_names: model.rotors.iter().map(|r| r.name.clone()).collect(),
+        receiver_is_body: matches!(model.receiver, Receiver::Body { .. }),
+        chains: model
+            .mounts
+            .iter()
+            .map(|m| ChainInfo {
+                mount: m.name.clone(),
+                element_counts: m.lumping.cell.iter().map(|l| l.to_string()).collect(),
+                node_masses_kg: m.chain.node_masses_kg().to_vec(),
+                stiffness_n_m: m.chain.springs().iter().map(|s| s.stiffness_n_m).collect(),
+                dashpots_n_s_m: m.dashpots_n_s_m.clone(),
+            })
+            .collect(),
+        record_rate_hz: model.time.record_rate_hz,
+        duration_s: model.time.duration_s,
+        version: env!("CARGO_PKG_VERSION").to_string(),
+    }
+}
+
+/// Runs `model` from its static equilibrium to its duration, feeding `recorders` at the
+/// recording rate. `summarise` builds the summary for the recorders' `finish` once the run
+/// completed. Whatever happens, every recorder is finished exactly once.
+pub fn run(
+    model: &Model,
+    recorders: &mut [&mut dyn Recorder],
+    options: &RunOptions,
+    summarise: &mut dyn FnMut() -> serde_json::Value,
+) -> Result<RunStats> {
+    let info = run_info(model, options);
+    for r in recorders.iter_mut() {
+        r.start(&info)?;
+    }
+    let outcome = drive(model, recorders, options);
+    let finish = match &outcome {
+        Ok(_) => RunOutcome::Completed {
+            summary: summarise(),
+        },
+        Err(Error::Interrupted { time_s }) => RunOutcome::Interrupted { time_s: *time_s },
+        Err(e) => RunOutcome::Failed {
+            time_s: match e {
+                Error::Unstable { time_s, .. } => *time_s,
+                _ => 0.0,
+            },
+            message: e.to_string(),
+        },
+    };
+    let mut finish_error = None;
+    for r in recorders.iter_mut() {
+        if let Err(e) = r.finish(&finish) {
+            finish_error.get_or_insert(e);
+        }
+    }
+    let stats = outcome?;
+    match finish_error {
+        Some(e) => Err(e),
+        None => Ok(stats),
+    }
+}
+
+fn drive(
+    model: &Model,
+    recorders: &mut [&mut dyn Recorder],
+    options: &RunOptions,
+) -> Result<RunStats> {
+    let mut sim = Simulation::new(model)?;
+    let dt = model.time.dt_s;
+    let steps = (model.time.duration_s / dt).round() as u64;
+    let every = model.time.record_every as u64;
+    let progress_every = (steps / 100).max(1);
+    let mut samples = 0;
+    let mut nodes: Vec<Vec<f64>> = Vec::new();
+    for i in 0..steps {
+        sim.step()?;
+        if i % every == 0 {
+            if options.node_displacements {
+                nodes.clear();
+                nodes.extend(sim.chains().iter().map(|c| c.u_m.clone()));
+            }
+            let out = sim.last_outputs();
+            let sample = Sample {
+                time_s: out.time_s,
+                crank_angle_rad: out.crank_angle_rad,
+                rpm: out.rpm,
+                engine: out.engine,
+                receiver: out.receiver,
+                mounts: &out.mounts,
+                rotor_forces_n: &out.rotor_forces_n,
+                node_displacements_m: &nodes,
+            };
+            for r in recorders.iter_mut() {
+                r.record(&sample)?;
+            }
+            samples += 1;
+            if let Some(flag) = options.interrupt {
+                if flag.load(Ordering::Relaxed) {
+                    return Err(Error::Interrupted { time_s: out.time_s });
+                }
+            }
+        }
+        if i % progress_every == 0 {
+            if let Some(p) = options.progress {
+                p(sim.time_s());
+            }
+        }
+    }
+    Ok(RunStats {
+        steps,
+        samples,
+        time_s: sim.time_s(),
+    })
+}
