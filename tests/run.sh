@@ -14,3 +14,15 @@ fi
 
 cargo build --release --all-targets
 cargo test --release
+
+# The recordings the Rust tests left, read by the Python readers other tools are built on.
+venv=target/pyenv
+if [ ! -x "$venv/bin/python" ]; then
+  python3 -m venv "$venv"
+fi
+"$venv/bin/pip" install --quiet --disable-pip-version-check mcap==1.6.0 rerun-sdk==0.36.3
+"$venv/bin/python" tests/python/check_mcap.py target/test-recordings/standard.mcap --expect-mounts 4
+if [ -f target/test-recordings/standard.rrd ]; then
+  "$venv/bin/python" tests/python/check_rrd.py target/test-recordings/standard.rrd \
+    --expect-entity transmitted/front_left --min-rows 2000
+fi

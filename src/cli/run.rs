@@ -34,6 +34,12 @@ pub struct RunArgs {
     /// Write an MCAP recording to this file.
     #[arg(long, value_name = "FILE")]
     pub mcap: Option<PathBuf>,
+    /// Rerun output: spawn (a viewer), connect[=ADDR] (a running viewer) or save=FILE.rrd.
+    #[arg(long, value_name = "MODE")]
+    pub rerun: Option<String>,
+    /// Display gain of body motion in the Rerun 3D view (micrometres are invisible at 1).
+    #[arg(long, value_name = "GAIN", default_value_t = 1.0)]
+    pub display_gain: f64,
     /// Also record every chain node's displacement (large).
     #[arg(long)]
     pub nodes: bool,
@@ -72,6 +78,39 @@ pub fn run(args: &RunArgs) -> Result<RunSummary> {
         Some(p) => Some(OutputFile::prepare(p, args.force)?),
         None => None,
     };
+    let rerun_target = match &args.rerun {
+        Some(mode) => Some(RerunTarget::parse(mode)?),
+        None => None,
+    };
+    let rrd_file = match &rerun_target {
+        Some(RerunTarget::Save(p)) => Some(OutputFile::prepare(p, args.force)?),
+        _ => None,
+    };
+    #[cfg(feature = "rerun")]
+    let mut rerun = match &rerun_target {
+        Some(target) => {
+            let options = crate::record::rerun::RerunOptions {
+                display_gain: args.display_gain,
+            };
+            Some(match (target, &rrd_file) {
+                (RerunTarget::Save(_), Some(f)) => {
+                    crate::record::rerun::RerunRecorder::save(f.partial_path(), options)?
+                }
+                (RerunTarget::Connect(addr), _) => {
+                    crate::record::rerun::RerunRecorder::connect(addr.as_deref(), options)?
+                }
+                _ => crate::record::rerun::RerunRecorder::spawn(options)?,
+            })
+        }
+        None => None,
+    };
+    #[cfg(not(feature = "rerun"))]
+    if rerun_target.is_some() {
+        return Err(Error::argument(
+            "--rerun",
+            "Rerun output needs the `rerun` feature (build with default features)",
+        ));
+    }
     let mut metrics = SharedMetrics::new(MetricsRecorder::new(
         model.time.metrics_from_s,
         model.warnings.clone(),
@@ -122,6 +161,10 @@ pub fn run(args: &RunArgs) -> Result<RunSummary> {
         if let Some(m) = mcap.as_mut() {
             recorders.push(m);
         }
+        #[cfg(feature = "rerun")]
+        if let Some(r) = rerun.as_mut() {
+            recorders.push(r);
+        }
         sim::run(&model, &mut recorders, &options, &mut || {
             serde_json::to_value(reader.summary()).unwrap_or(serde_json::Value::Null)
         })
@@ -129,8 +172,16 @@ pub fn run(args: &RunArgs) -> Result<RunSummary> {
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    // The recording is kept, complete and readable, whatever happened to the run.
+    // The recordings are kept, complete and readable, whatever happened to the run.
     drop(mcap);
+    #[cfg(feature = "rerun")]
+    drop(rerun);
+    if let Some(f) = rrd_file {
+        let path = f.commit()?;
+        if !args.json {
+            eprintln!("wrote {}", path.display());
+        }
+    }
     if let Some(f) = mcap_file {
         let path = f.commit()?;
         if !args.json {
@@ -149,6 +200,45 @@ pub fn run(args: &RunArgs) -> Result<RunSummary> {
         print_summary(&args.scene.display().to_string(), &summary);
     }
     Ok(summary)
+}
+
+/// Where `--rerun` sends the recording.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RerunTarget {
+    /// Spawn a viewer.
+    Spawn,
+    /// Connect to a running viewer (default address if None).
+    Connect(Option<String>),
+    /// Save to an .rrd file.
+    Save(PathBuf),
+}
+
+impl RerunTarget {
+    /// Parses `spawn`, `connect`, `connect=ADDR` or `save=FILE`.
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "spawn" => Ok(RerunTarget::Spawn),
+            "connect" => Ok(RerunTarget::Connect(None)),
+            _ => {
+                if let Some(addr) = s.strip_prefix("connect=") {
+                    if addr.is_empty() {
+                        return Err(Error::argument("--rerun", "connect= needs an address"));
+                    }
+                    Ok(RerunTarget::Connect(Some(addr.to_string())))
+                } else if let Some(file) = s.strip_prefix("save=") {
+                    if file.is_empty() {
+                        return Err(Error::argument("--rerun", "save= needs a file name"));
+                    }
+                    Ok(RerunTarget::Save(PathBuf::from(file)))
+                } else {
+                    Err(Error::argument(
+                        "--rerun",
+                        format!("expected spawn, connect[=ADDR] or save=FILE.rrd (got \"{s}\")"),
+                    ))
+                }
+            }
+        }
+    }
 }
 
 fn print_summary(scene: &str, s: &RunSummary) {

@@ -252,7 +252,7 @@ impl LinearModel {
                 damping[(i, j)] += body_damping[(i, j)];
             }
         }
-        LinearModel {
+        let mut linear = LinearModel {
             dofs,
             mass,
             damping,
@@ -262,6 +262,71 @@ impl LinearModel {
             body_damping,
             body_stiffness,
             mounts: maps,
+        };
+        linear.add_preload_stiffness(model);
+        linear
+    }
+
+    /// Adds the geometric stiffness of the static preload. A force `f` fixed in direction,
+    /// applied at a body point of lever `r`, has the moment `(R r) x f`; as the body turns by
+    /// `theta`, that moment changes by `(theta x r) x f = [f]x [r]x theta`, a stiffness
+    /// `-[f]x [r]x` on the rotation. The chains' and ground springs' static forces (gravity
+    /// acts at the centres of mass, with no lever) make it; in equilibrium it is symmetric.
+    /// The time domain has it through rapier's exact rotations, so the linear model must too.
+    fn add_preload_stiffness(&mut self, model: &Model) {
+        let Ok(q) = self.static_equilibrium() else {
+            return;
+        };
+        let mut geometric = DMatrix::<f64>::zeros(self.dofs.bodies(), self.dofs.bodies());
+        let mut add = |at: usize, lever: &Vector3<f64>, f: &Vector3<f64>| {
+            let k = -(skew(f) * skew(lever));
+            for i in 0..3 {
+                for j in 0..3 {
+                    geometric[(at + 3 + i, at + 3 + j)] += k[(i, j)];
+                }
+            }
+        };
+        for (mi, (m, maps)) in model.mounts.iter().zip(&self.mounts).enumerate() {
+            let d = m.direction.into_inner();
+            let n = m.chain.node_masses_kg().len();
+            let node = |j: usize| -> f64 {
+                if j == 0 {
+                    (0..6).map(|i| maps.engine_axial[i] * q[i]).sum()
+                } else if j == n - 1 {
+                    match &maps.receiver_axial {
+                        Some(r) => (0..6).map(|i| r[i] * q[6 + i]).sum(),
+                        None => 0.0,
+                    }
+                } else {
+                    q[self.dofs.chain_start[mi] + j - 1]
+                }
+            };
+            let springs = m.chain.springs();
+            let top = springs[0].stiffness_n_m * (node(0) - node(1));
+            let bottom = springs[n - 2].stiffness_n_m * (node(n - 2) - node(n - 1));
+            add(0, &maps.engine_lever_m, &(-d * top));
+            if maps.receiver_axial.is_some() {
+                add(6, &maps.receiver_lever_m, &(d * bottom));
+            }
+        }
+        if let Receiver::Body { body, ground } = &model.receiver {
+            let com = body.world_com();
+            for g in ground {
+                let lever = body.world_point(&g.point_m) - com;
+                let x = Vector3::new(q[6], q[7], q[8]);
+                let theta = Vector3::new(q[9], q[10], q[11]);
+                let displacement = x + theta.cross(&lever);
+                let f = -displacement.component_mul(&g.stiffness_n_m);
+                add(6, &lever, &f);
+            }
+        }
+        let sym = (&geometric + geometric.transpose()) * 0.5;
+        let nb = self.dofs.bodies();
+        for i in 0..nb {
+            for j in 0..nb {
+                self.stiffness[(i, j)] += sym[(i, j)];
+                self.body_stiffness[(i, j)] += sym[(i, j)];
+            }
         }
     }
 

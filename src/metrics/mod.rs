@@ -65,9 +65,11 @@ pub fn rms(x: &[f64]) -> f64 {
     (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).sqrt()
 }
 
-/// The complex amplitude of the harmonic at `frequency_hz` in uniformly sampled `values`
-/// (step `dt_s`), over the last whole number of periods of `period_s` that fit:
-/// `(2/N) sum x_k e^(-i 2 pi f t_k)` with `t_k` the sample times.
+/// The complex amplitude of the harmonic at `frequency_hz` in uniformly sampled `values`,
+/// over the last whole number of periods of `period_s` that fit, Hann-windowed:
+/// `2 sum w_k x_k e^(-i 2 pi f t_k) / sum w_k`. Over whole periods the window leaves a
+/// steady harmonic's amplitude exact, and it keeps the leakage of a ringing transient at
+/// another frequency (the bodies' lightly damped modes) far below the rectangular window's.
 pub fn harmonic(times_s: &[f64], values: &[f64], frequency_hz: f64, period_s: f64) -> Complex64 {
     if times_s.len() < 2 {
         return Complex64::new(0.0, 0.0);
@@ -81,10 +83,13 @@ pub fn harmonic(times_s: &[f64], values: &[f64], frequency_hz: f64, period_s: f6
     }
     let start = values.len() - n;
     let w = std::f64::consts::TAU * frequency_hz;
+    let window =
+        |k: usize| 0.5 * (1.0 - (std::f64::consts::TAU * (k - start) as f64 / n as f64).cos());
+    let weight: f64 = (start..values.len()).map(window).sum();
     let sum: Complex64 = (start..values.len())
-        .map(|k| Complex64::from_polar(values[k], -w * times_s[k]))
+        .map(|k| Complex64::from_polar(values[k] * window(k), -w * times_s[k]))
         .sum();
-    sum * (2.0 / n as f64)
+    sum * (2.0 / weight)
 }
 
 impl MetricsRecorder {

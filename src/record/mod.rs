@@ -7,6 +7,8 @@
 //! or is interrupted, so that what it wrote up to then stays valid.
 
 pub mod mcap;
+#[cfg(feature = "rerun")]
+pub mod rerun;
 
 use serde::Serialize;
 

@@ -102,20 +102,20 @@ impl ChainState {
             .map(|(i, u)| (i, *u))
     }
 
-    /// Elastic energy of the springs, J.
-    pub fn elastic_energy_j(&self) -> f64 {
+    /// Elastic energy of the springs with node displacements `u_m`, J.
+    pub fn elastic_energy_of(&self, u_m: &[f64]) -> f64 {
         self.stiffness
             .iter()
             .enumerate()
-            .map(|(i, k)| 0.5 * k * (self.u_m[i] - self.u_m[i + 1]).powi(2))
+            .map(|(i, k)| 0.5 * k * (u_m[i] - u_m[i + 1]).powi(2))
             .sum()
     }
 
-    /// Kinetic energy of the interior nodes, J.
-    pub fn kinetic_energy_j(&self) -> f64 {
+    /// Kinetic energy of the interior nodes with velocities `v_m_s`, J.
+    pub fn kinetic_energy_with(&self, v_m_s: &[f64]) -> f64 {
         let last = self.u_m.len() - 1;
         (1..last)
-            .map(|i| 0.5 * self.v_m_s[i] * self.v_m_s[i] / self.inverse_mass[i])
+            .map(|i| 0.5 * v_m_s[i] * v_m_s[i] / self.inverse_mass[i])
             .sum()
     }
 

@@ -492,9 +492,46 @@ impl<'m> Simulation<'m> {
         Ok(())
     }
 
-    /// Total mechanical energy: kinetic (bodies and chain nodes) plus elastic (chains,
-    /// lateral and ground springs) plus gravitational, relative to the unloaded reference, J.
-    pub fn mechanical_energy_j(&self) -> f64 {
+    /// The velocities of every degree of freedom now: each body's (linear, angular) and
+    /// each chain's node velocities.
+    pub fn velocities(&self) -> Velocities {
+        let bodies = [Some(self.engine), self.receiver]
+            .into_iter()
+            .flatten()
+            .map(|h| {
+                (
+                    to_na(self.bodies[h].linvel()),
+                    to_na(self.bodies[h].angvel()),
+                )
+            })
+            .collect();
+        Velocities {
+            bodies,
+            chains: self.chains.iter().map(|c| c.v_m_s.clone()).collect(),
+        }
+    }
+
+    /// The kinetic energy of `v` with the bodies' present inertia, J.
+    pub fn kinetic_energy_of(&self, v: &Velocities) -> f64 {
+        let mut e = 0.0;
+        for (h, (lin, ang)) in [Some(self.engine), self.receiver]
+            .into_iter()
+            .flatten()
+            .zip(&v.bodies)
+        {
+            let b = &self.bodies[h];
+            let iw = to_na(b.mass_properties().effective_angular_inertia() * to_glam(ang));
+            e += 0.5 * b.mass() * lin.norm_squared() + 0.5 * ang.dot(&iw);
+        }
+        for (c, vc) in self.chains.iter().zip(&v.chains) {
+            e += c.kinetic_energy_with(vc);
+        }
+        e
+    }
+
+    /// The potential energy: elastic (chains, lateral and ground springs) plus gravitational,
+    /// relative to the unloaded reference, J.
+    pub fn potential_energy_j(&self) -> f64 {
         let model = self.model;
         let g = model.gravity_m_s2;
         let mut e = 0.0;
@@ -512,12 +549,10 @@ impl<'m> Simulation<'m> {
                 continue;
             };
             let b = &self.bodies[h];
-            e += b.kinetic_energy();
             let com = to_na(b.center_of_mass());
             e -= b.mass() * g.dot(&(com - mb.world_com()));
         }
         for (mi, (m, c)) in model.mounts.iter().zip(&self.chains).enumerate() {
-            e += c.elastic_energy_j() + c.kinetic_energy_j() + c.gravity_energy_j();
             let d = m.direction.into_inner();
             let (top_ref, bottom_ref) = self.references[mi];
             let (pe, _) = self.point_state(self.engine, &m.engine_point_m);
@@ -525,6 +560,12 @@ impl<'m> Simulation<'m> {
                 Some(r) => self.point_state(r, &m.receiver_point_m).0,
                 None => bottom_ref,
             };
+            // The chain's end nodes sit where the bodies put them now.
+            let mut u = c.u_m.clone();
+            u[0] = (pe - top_ref).dot(&d);
+            let last = u.len() - 1;
+            u[last] = (pr - bottom_ref).dot(&d);
+            e += c.elastic_energy_of(&u) + c.gravity_energy_j();
             let delta = (pe - top_ref) - (pr - bottom_ref);
             let lateral = delta - d * delta.dot(&d);
             e += 0.5 * m.lateral_stiffness_n_m * lateral.norm_squared();
@@ -537,6 +578,40 @@ impl<'m> Simulation<'m> {
             }
         }
         e
+    }
+
+    /// Total mechanical energy with the present velocities, J. (Symplectic Euler's velocities
+    /// lag the positions by half a step; averaging the velocities before and after a step,
+    /// [`Simulation::velocities`] and [`Simulation::kinetic_energy_of`], gives the energy at
+    /// the step's positions to second order.)
+    pub fn mechanical_energy_j(&self) -> f64 {
+        self.kinetic_energy_of(&self.velocities()) + self.potential_energy_j()
+    }
+
+    /// The displacement from the reference in the linear model's coordinates: each body's
+    /// centre-of-mass displacement and rotation vector, then the chains' interior nodes.
+    pub fn state_vector(&self, linear: &LinearModel) -> DVector<f64> {
+        let mut q = DVector::zeros(linear.dofs.total);
+        let mut put = |h: RigidBodyHandle, b: &Body, at: usize| {
+            let rb = &self.bodies[h];
+            let x = to_na(rb.center_of_mass()) - b.world_com();
+            let theta = to_na_rotation(rb.rotation()).scaled_axis();
+            for i in 0..3 {
+                q[at + i] = x[i];
+                q[at + 3 + i] = theta[i];
+            }
+        };
+        put(self.engine, &self.model.engine, 0);
+        if let (Some(h), Receiver::Body { body, .. }) = (self.receiver, &self.model.receiver) {
+            put(h, body, 6);
+        }
+        for (k, c) in self.chains.iter().enumerate() {
+            let s = linear.dofs.chain_start[k];
+            for j in 0..linear.dofs.chain_len[k] {
+                q[s + j] = c.u_m[j + 1];
+            }
+        }
+        q
     }
 
     /// The engine's centre of mass, world, m.
@@ -553,6 +628,35 @@ impl<'m> Simulation<'m> {
 
 fn to_na_rotation(q: &Rotation) -> UnitQuaternion<f64> {
     UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(q.w, q.x, q.y, q.z))
+}
+
+/// A snapshot of every velocity of a simulation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Velocities {
+    /// Each body's (linear, angular) velocity, world, m/s and rad/s.
+    pub bodies: Vec<(Vector3<f64>, Vector3<f64>)>,
+    /// Each chain's node velocities, m/s.
+    pub chains: Vec<Vec<f64>>,
+}
+
+impl Velocities {
+    /// The average of two snapshots.
+    pub fn average(&self, other: &Velocities) -> Velocities {
+        Velocities {
+            bodies: self
+                .bodies
+                .iter()
+                .zip(&other.bodies)
+                .map(|(a, b)| ((a.0 + b.0) * 0.5, (a.1 + b.1) * 0.5))
+                .collect(),
+            chains: self
+                .chains
+                .iter()
+                .zip(&other.chains)
+                .map(|(a, b)| a.iter().zip(b).map(|(x, y)| 0.5 * (x + y)).collect())
+                .collect(),
+        }
+    }
 }
 
 /// What a finished run reports.

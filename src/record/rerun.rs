@@ -1,0 +1,773 @@
+//! The Rerun recorder: a run as a Rerun recording, saved to an `.rrd` file or streamed to a
+//! Rerun viewer (spawned, or already listening).
+//!
+//! # Timelines
+//!
+//! Everything that changes during the run is on the `sim_time` timeline: a duration, the
+//! simulated time since the start of the run, s. The wall-clock `log_time` timeline that Rerun
+//! adds by default is turned off, since it says nothing about the simulation and would make
+//! two recordings of the same run differ. The band diagram of
+//! [`RerunRecorder::log_band_diagram`] is on a `frequency_index` sequence timeline of its own.
+//!
+//! # Entities
+//!
+//! All vectors are in the world frame (right-handed, z up), in SI units.
+//!
+//! | entity                       | archetype         | what |
+//! |------------------------------|-------------------|------|
+//! | `world`                      | `ViewCoordinates` | right-handed, z up; static |
+//! | `world/engine`               | `Boxes3D`, `Transform3D` | the engine block: a box of half sizes [`ENGINE_HALF_SIZES_M`] (static), moved by the engine's pose |
+//! | `world/engine/rotor_force`   | `Arrows3D`        | the sum of the rotors' forces on the engine, [`FORCE_ARROW_M_PER_N`] m per N, from the engine's origin |
+//! | `world/receiver`             | `Boxes3D`, `Transform3D` | the receiver, half sizes [`RECEIVER_HALF_SIZES_M`]; only when it is a body |
+//! | `world/mounts`               | `LineStrips3D`    | one vertical strip per mount through its chain nodes; only when the samples carry node displacements |
+//! | `transmitted/<mount>`        | `Scalars`         | the mount's transmitted acceleration, m/s^2 |
+//! | `engine/acceleration/{x,y,z}`| `Scalars`         | the engine's centre-of-mass acceleration, m/s^2 |
+//! | `rpm`                        | `Scalars`         | the crank speed, rev/min |
+//! | `scene`                      | `TextDocument`    | the scene file's text as given; static |
+//! | `mountsim`                   | `TextDocument`    | version, scene path, recording rate, duration and the mounts' chains; static |
+//! | `run`                        | `TextDocument`    | how the run ended, with the summary metrics of a completed run; static, logged by [`Recorder::finish`] |
+//! | `bands/alpha`, `bands/frequency_hz` | `Scalars`  | see [`RerunRecorder::log_band_diagram`] |
+//!
+//! Each scalar series also carries a static `SeriesLines` with its name and unit. No entity
+//! has a component both static and on `sim_time`: static data would hide the temporal data
+//! of the same component at every time.
+//!
+//! # Rates
+//!
+//! The time series are kept at every recorded sample. They are buffered and sent in columns
+//! ([`FLUSH_ROWS`] samples per chunk, and the rest at the end), which costs far less than
+//! one logged row per sample. The 3D view (poses, force arrow, mount strips) is logged at
+//! every [`POSE_DECIMATION`]-th sample only: it is for looking at, and the viewer would
+//! draw no more anyway.
+//!
+//! # Displacement gain
+//!
+//! The bodies move by micrometres, invisible next to boxes of decimetres. The recorded pose
+//! of a body is therefore `p0 + g (p - p0)`, with `p0` its position at the first recorded
+//! sample and `g` = [`RerunOptions::display_gain`]; the orientation is shown as it is. The
+//! mount strips use the same gain. The time series are never scaled.
+//!
+//! # Geometry
+//!
+//! [`RunInfo`] carries no geometry, so the boxes have fixed sizes ([`ENGINE_HALF_SIZES_M`],
+//! [`RECEIVER_HALF_SIZES_M`]) centred at the body frame's origin, and mount `i` is drawn at
+//! `x = i` [`MOUNT_SPACING_M`], its node `n` at `z = -n` [`NODE_SPACING_M`] `+ g u_n`, with
+//! `u_n` the node's displacement from the unloaded state. The boxes are wireframes so that
+//! the strips inside them stay visible.
+//!
+//! # Finishing
+//!
+//! The `.rrd` footer (the index of the file's chunks) is written when the file sink is
+//! closed. [`Recorder::finish`] sends the buffered series and the outcome, waits until
+//! everything has reached the sink and closes it, so the file is complete when `finish`
+//! returns; later calls do nothing (finish) or fail with an error (record). A recorder
+//! dropped unfinished closes its sink too, but loses the series still buffered.
+
+use std::path::{Path, PathBuf};
+
+use rerun::{
+    Arrows3D, Boxes3D, EntityPath, EntityPathPart, LineStrips3D, MediaType, Quaternion,
+    RecordingStream, RecordingStreamBuilder, Scalars, SeriesLines, TextDocument, TimeColumn,
+    Transform3D, ViewCoordinates,
+};
+
+use crate::error::{Error, Result};
+use crate::record::{BodySample, Recorder, RunInfo, RunOutcome, Sample};
+
+/// The application id of every recording.
+const APPLICATION_ID: &str = "mountsim";
+
+/// The simulated-time timeline (a duration, s).
+const SIM_TIME: &str = "sim_time";
+
+/// The sequence timeline of the band diagram.
+const FREQUENCY_INDEX: &str = "frequency_index";
+
+/// The number of buffered samples at which the time series are sent.
+pub const FLUSH_ROWS: usize = 1000;
+
+/// The 3D view is logged at every this many samples (from the first).
+pub const POSE_DECIMATION: u64 = 10;
+
+/// Half sizes of the engine box `[x, y, z]`, m (a fixed stand-in: the run has no geometry).
+pub const ENGINE_HALF_SIZES_M: [f32; 3] = [0.25, 0.2, 0.175];
+
+/// Half sizes of the receiver box `[x, y, z]`, m (a fixed stand-in: the run has no geometry).
+pub const RECEIVER_HALF_SIZES_M: [f32; 3] = [0.5, 0.4, 0.05];
+
+/// Length of the rotor force arrow per newton, m/N.
+pub const FORCE_ARROW_M_PER_N: f64 = 1e-3;
+
+/// Distance along x between two mounts' strips, m.
+pub const MOUNT_SPACING_M: f64 = 0.1;
+
+/// Distance along z between two nodes of a mount's strip at rest, m.
+pub const NODE_SPACING_M: f64 = 0.01;
+
+/// Options of the Rerun recorder.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RerunOptions {
+    /// Factor applied to the bodies' displacements from their first recorded pose, and to the
+    /// mounts' node displacements, in the 3D view only (see the module documentation).
+    /// Unitless; default 1.0 (true scale).
+    pub display_gain: f64,
+}
+
+impl Default for RerunOptions {
+    fn default() -> Self {
+        Self { display_gain: 1.0 }
+    }
+}
+
+/// A [`Recorder`] that logs the run to Rerun (see the module documentation for the entities).
+pub struct RerunRecorder {
+    /// The file, or a stand-in such as `<rerun spawn>`, for error messages.
+    target: PathBuf,
+    /// How to draw.
+    options: RerunOptions,
+    /// The stream; `None` once finished.
+    stream: Option<RecordingStream>,
+    /// What `start` learnt and the buffers; `None` before `start`.
+    run: Option<RunState>,
+}
+
+/// The per-run state.
+#[derive(Debug)]
+struct RunState {
+    /// `transmitted/<mount>`, in the scene's order.
+    transmitted_paths: Vec<EntityPath>,
+    /// The mount names, as labels of the strips.
+    mount_names: Vec<String>,
+    /// The number of rotor forces each sample carries.
+    rotor_count: usize,
+    /// Whether each sample carries a receiver.
+    receiver_is_body: bool,
+    /// The engine's position at the first sample, m.
+    engine_origin_m: Option<[f64; 3]>,
+    /// The receiver's position at the first sample, m.
+    receiver_origin_m: Option<[f64; 3]>,
+    /// The number of samples recorded so far.
+    sample_count: u64,
+    /// The samples not yet sent.
+    series: SeriesBuffer,
+}
+
+/// The time series of the samples not yet sent, one column each.
+#[derive(Debug, Default)]
+struct SeriesBuffer {
+    time_s: Vec<f64>,
+    /// One column per mount.
+    transmitted_m_s2: Vec<Vec<f64>>,
+    /// x, y, z.
+    engine_acceleration_m_s2: [Vec<f64>; 3],
+    rpm: Vec<f64>,
+}
+
+impl SeriesBuffer {
+    fn new(mount_count: usize) -> Self {
+        Self {
+            time_s: Vec::with_capacity(FLUSH_ROWS),
+            transmitted_m_s2: (0..mount_count)
+                .map(|_| Vec::with_capacity(FLUSH_ROWS))
+                .collect(),
+            engine_acceleration_m_s2: std::array::from_fn(|_| Vec::with_capacity(FLUSH_ROWS)),
+            rpm: Vec::with_capacity(FLUSH_ROWS),
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.time_s.len()
+    }
+
+    fn push(&mut self, sample: &Sample<'_>) {
+        self.time_s.push(sample.time_s);
+        for (column, mount) in self.transmitted_m_s2.iter_mut().zip(sample.mounts) {
+            column.push(mount.transmitted_acceleration_m_s2);
+        }
+        for (column, a) in self
+            .engine_acceleration_m_s2
+            .iter_mut()
+            .zip(sample.engine.linear_acceleration_m_s2)
+        {
+            column.push(a);
+        }
+        self.rpm.push(sample.rpm);
+    }
+
+    fn clear(&mut self) {
+        self.time_s.clear();
+        self.transmitted_m_s2.iter_mut().for_each(Vec::clear);
+        self.engine_acceleration_m_s2
+            .iter_mut()
+            .for_each(Vec::clear);
+        self.rpm.clear();
+    }
+}
+
+impl RerunRecorder {
+    /// Creates (or truncates) the `.rrd` file at `path`. The caller has decided already that
+    /// the file may be written.
+    pub fn save(path: &Path, options: RerunOptions) -> Result<Self> {
+        let stream = builder().save(path).map_err(|e| write_error(path, e))?;
+        Ok(Self::new(path.to_path_buf(), options, stream))
+    }
+
+    /// Spawns a Rerun viewer (the `rerun` executable on `PATH`), or uses the one already
+    /// listening on the default port, and streams the run to it.
+    pub fn spawn(options: RerunOptions) -> Result<Self> {
+        let target = PathBuf::from("<rerun spawn>");
+        let stream = builder().spawn().map_err(|e| write_error(&target, e))?;
+        Ok(Self::new(target, options, stream))
+    }
+
+    /// Streams the run to a Rerun viewer listening at `addr`: `host:port` (as
+    /// `rerun+http://host:port/proxy`) or a full `rerun+http://…/proxy` URL; `None` for the
+    /// default, `rerun+http://127.0.0.1:9876/proxy`.
+    pub fn connect(addr: Option<&str>, options: RerunOptions) -> Result<Self> {
+        let (target, result) = match addr {
+            Some(addr) => {
+                let url = if addr.contains("://") {
+                    addr.to_owned()
+                } else {
+                    format!("rerun+http://{addr}/proxy")
+                };
+                (
+                    PathBuf::from(format!("<rerun {url}>")),
+                    builder().connect_grpc_opts(url),
+                )
+            }
+            None => (PathBuf::from("<rerun connect>"), builder().connect_grpc()),
+        };
+        let stream = result.map_err(|e| write_error(&target, e))?;
+        Ok(Self::new(target, options, stream))
+    }
+
+    /// The recorder around a fresh stream.
+    fn new(target: PathBuf, options: RerunOptions, stream: RecordingStream) -> Self {
+        // Wall-clock time says nothing about the simulation (module documentation).
+        stream.set_log_time_enabled(false);
+        Self {
+            target,
+            options,
+            stream: Some(stream),
+            run: None,
+        }
+    }
+
+    /// The file being written, or a stand-in such as `<rerun spawn>` for a viewer.
+    pub fn target(&self) -> &Path {
+        &self.target
+    }
+
+    /// Logs a band diagram: `alpha[i]` (the attenuation per cell, Np) at `frequencies_hz[i]`,
+    /// Hz.
+    ///
+    /// Rerun plots scalars against a timeline, and a timeline is a sequence, a duration or a
+    /// timestamp, not an arbitrary frequency axis. So both are logged on the sequence timeline
+    /// `frequency_index` (`i`): `alpha` as `bands/alpha`, the frequencies as
+    /// `bands/frequency_hz`, which tells the index's frequency in the plot next to it. The
+    /// two slices must have the same length. Callable at any time before
+    /// [`Recorder::finish`].
+    pub fn log_band_diagram(&self, frequencies_hz: &[f64], alpha: &[f64]) -> Result<()> {
+        if frequencies_hz.len() != alpha.len() {
+            return Err(self.error(format!(
+                "band diagram: {} frequencies but {} values of alpha",
+                frequencies_hz.len(),
+                alpha.len()
+            )));
+        }
+        let stream = self.stream()?;
+        let index = || {
+            TimeColumn::new_sequence(FREQUENCY_INDEX, (0..frequencies_hz.len()).map(|i| i as i64))
+        };
+        self.log_series_style(stream, "bands/alpha", "alpha [Np per cell]")?;
+        self.log_series_style(stream, "bands/frequency_hz", "frequency [Hz]")?;
+        self.send_scalars(stream, "bands/alpha", index(), alpha)?;
+        self.send_scalars(stream, "bands/frequency_hz", index(), frequencies_hz)
+    }
+
+    /// A write error naming this recorder's target.
+    fn error(&self, reason: impl std::fmt::Display) -> Error {
+        write_error(&self.target, reason)
+    }
+
+    /// The open stream, or an error once finished.
+    fn stream(&self) -> Result<&RecordingStream> {
+        self.stream
+            .as_ref()
+            .ok_or_else(|| self.error("the recording is already finished"))
+    }
+
+    /// Sends one scalar column on `entity`.
+    fn send_scalars(
+        &self,
+        stream: &RecordingStream,
+        entity: impl Into<EntityPath>,
+        index: TimeColumn,
+        values: &[f64],
+    ) -> Result<()> {
+        let columns = Scalars::new(values.iter().copied())
+            .columns_of_unit_batches()
+            .map_err(|e| self.error(e))?;
+        stream
+            .send_columns(entity, [index], columns)
+            .map_err(|e| self.error(e))
+    }
+
+    /// Logs the static name of the series on `entity`.
+    fn log_series_style(
+        &self,
+        stream: &RecordingStream,
+        entity: impl Into<EntityPath>,
+        name: &str,
+    ) -> Result<()> {
+        stream
+            .log_static(entity, &SeriesLines::new().with_names([name]))
+            .map_err(|e| self.error(e))
+    }
+
+    /// Sends the buffered time series and empties the buffer (also when sending fails, so
+    /// that a failure cannot grow it without bound).
+    fn flush_series(&self, stream: &RecordingStream, run: &mut RunState) -> Result<()> {
+        let series = &run.series;
+        if series.len() == 0 {
+            return Ok(());
+        }
+        let index = TimeColumn::new_duration_secs(SIM_TIME, series.time_s.iter().copied());
+        let mut result = Ok(());
+        for (path, column) in run.transmitted_paths.iter().zip(&series.transmitted_m_s2) {
+            result = result
+                .and_then(|()| self.send_scalars(stream, path.clone(), index.clone(), column));
+        }
+        for (axis, column) in ["x", "y", "z"].iter().zip(&series.engine_acceleration_m_s2) {
+            result = result.and_then(|()| {
+                self.send_scalars(
+                    stream,
+                    format!("engine/acceleration/{axis}"),
+                    index.clone(),
+                    column,
+                )
+            });
+        }
+        result = result.and_then(|()| self.send_scalars(stream, "rpm", index, &series.rpm));
+        run.series.clear();
+        result
+    }
+
+    /// Logs the static entities of the run.
+    fn log_start(&self, stream: &RecordingStream, info: &RunInfo) -> Result<()> {
+        let err = |e: rerun::RecordingStreamError| self.error(e);
+        stream
+            .send_recording_name(info.scene_path.clone())
+            .map_err(err)?;
+        stream
+            .log_static("world", &ViewCoordinates::RIGHT_HAND_Z_UP())
+            .map_err(err)?;
+        stream
+            .log_static(
+                "world/engine",
+                &Boxes3D::from_half_sizes([ENGINE_HALF_SIZES_M])
+                    .with_colors([[200, 80, 60]])
+                    .with_labels(["engine"]),
+            )
+            .map_err(err)?;
+        if info.receiver_is_body {
+            stream
+                .log_static(
+                    "world/receiver",
+                    &Boxes3D::from_half_sizes([RECEIVER_HALF_SIZES_M])
+                        .with_colors([[120, 120, 120]])
+                        .with_labels(["receiver"]),
+                )
+                .map_err(err)?;
+        }
+        stream
+            .log_static(
+                "scene",
+                &TextDocument::new(info.scene_text.clone())
+                    .with_media_type(MediaType::plain_text()),
+            )
+            .map_err(err)?;
+        stream
+            .log_static(
+                "mountsim",
+                &TextDocument::new(metadata_markdown(info)).with_media_type(MediaType::markdown()),
+            )
+            .map_err(err)?;
+
+        for (path, name) in transmitted_paths(info).into_iter().zip(&info.mount_names) {
+            self.log_series_style(stream, path, &format!("{name} transmitted [m/s^2]"))?;
+        }
+        for axis in ["x", "y", "z"] {
+            self.log_series_style(
+                stream,
+                format!("engine/acceleration/{axis}"),
+                &format!("engine a_{axis} [m/s^2]"),
+            )?;
+        }
+        self.log_series_style(stream, "rpm", "crank speed [rpm]")
+    }
+
+    /// Logs the 3D view at `sample`.
+    fn log_view(
+        &self,
+        stream: &RecordingStream,
+        run: &RunState,
+        sample: &Sample<'_>,
+    ) -> Result<()> {
+        let err = |e: rerun::RecordingStreamError| self.error(e);
+        let gain = self.options.display_gain;
+        stream.set_duration_secs(SIM_TIME, sample.time_s);
+
+        let engine_origin_m = run.engine_origin_m.unwrap_or(sample.engine.position_m);
+        let engine_rotation = unit_quaternion(sample.engine.orientation_xyzw);
+        stream
+            .log("world/engine", &pose(&sample.engine, engine_origin_m, gain))
+            .map_err(err)?;
+
+        // The arrow is a child of the engine, so it is drawn in the engine's frame: the
+        // world-frame force is rotated back by the engine's orientation.
+        let mut force_n = [0.0; 3];
+        for f in sample.rotor_forces_n {
+            for (total, component) in force_n.iter_mut().zip(f) {
+                *total += component;
+            }
+        }
+        let arrow_m = rotate(conjugate(engine_rotation), force_n).map(|c| c * FORCE_ARROW_M_PER_N);
+        stream
+            .log(
+                "world/engine/rotor_force",
+                &Arrows3D::from_vectors([arrow_m])
+                    .with_colors([[0, 160, 255]])
+                    .with_labels(["rotor force"]),
+            )
+            .map_err(err)?;
+
+        if let Some(receiver) = &sample.receiver {
+            let origin_m = run.receiver_origin_m.unwrap_or(receiver.position_m);
+            stream
+                .log("world/receiver", &pose(receiver, origin_m, gain))
+                .map_err(err)?;
+        }
+
+        if !sample.node_displacements_m.is_empty() {
+            let strips = sample
+                .node_displacements_m
+                .iter()
+                .enumerate()
+                .map(|(i, nodes)| {
+                    let x = i as f64 * MOUNT_SPACING_M;
+                    nodes
+                        .iter()
+                        .enumerate()
+                        .map(|(n, u)| [x, 0.0, -(n as f64) * NODE_SPACING_M + gain * u])
+                        .collect::<Vec<_>>()
+                });
+            let labels = run
+                .mount_names
+                .iter()
+                .take(sample.node_displacements_m.len())
+                .cloned();
+            stream
+                .log(
+                    "world/mounts",
+                    &LineStrips3D::new(strips)
+                        .with_radii([0.002_f32])
+                        .with_labels(labels),
+                )
+                .map_err(err)?;
+        }
+        Ok(())
+    }
+
+    /// The sample's lengths must match what `start` learnt; a mismatch is a bug of the caller,
+    /// reported rather than logged as misleading data.
+    fn check_sample(&self, run: &RunState, sample: &Sample<'_>) -> Result<()> {
+        let counts = [
+            (
+                "mount samples",
+                sample.mounts.len(),
+                run.transmitted_paths.len(),
+            ),
+            ("rotor forces", sample.rotor_forces_n.len(), run.rotor_count),
+        ];
+        for (what, got, expected) in counts {
+            if got != expected {
+                return Err(self.error(format!(
+                    "sample at t = {} s: {got} {what}, expected {expected}",
+                    sample.time_s
+                )));
+            }
+        }
+        if sample.receiver.is_some() != run.receiver_is_body {
+            return Err(self.error(format!(
+                "sample at t = {} s: receiver state {}, but the receiver is {}",
+                sample.time_s,
+                if sample.receiver.is_some() {
+                    "given"
+                } else {
+                    "missing"
+                },
+                if run.receiver_is_body {
+                    "a body"
+                } else {
+                    "fixed"
+                },
+            )));
+        }
+        let nodes = sample.node_displacements_m.len();
+        if nodes != 0 && nodes != run.transmitted_paths.len() {
+            return Err(self.error(format!(
+                "sample at t = {} s: node displacements of {nodes} mounts, expected {} or none",
+                sample.time_s,
+                run.transmitted_paths.len()
+            )));
+        }
+        Ok(())
+    }
+}
+
+impl Recorder for RerunRecorder {
+    fn start(&mut self, info: &RunInfo) -> Result<()> {
+        if self.run.is_some() {
+            return Err(self.error("the recording is already started"));
+        }
+        let stream = self.stream()?;
+        self.log_start(stream, info)?;
+        self.run = Some(RunState {
+            transmitted_paths: transmitted_paths(info),
+            mount_names: info.mount_names.clone(),
+            rotor_count: info.rotor_names.len(),
+            receiver_is_body: info.receiver_is_body,
+            engine_origin_m: None,
+            receiver_origin_m: None,
+            sample_count: 0,
+            series: SeriesBuffer::new(info.mount_names.len()),
+        });
+        Ok(())
+    }
+
+    fn record(&mut self, sample: &Sample<'_>) -> Result<()> {
+        self.stream()?;
+        let Some(mut run) = self.run.take() else {
+            return Err(self.error("a sample was recorded before the recording was started"));
+        };
+        // The state is put back whatever happens, so that a failure leaves the recorder able
+        // to finish.
+        let result = self.record_into(&mut run, sample);
+        self.run = Some(run);
+        result
+    }
+
+    fn finish(&mut self, outcome: &RunOutcome) -> Result<()> {
+        // Taken out now so that any later call is a no-op, even if this one fails.
+        let Some(stream) = self.stream.take() else {
+            return Ok(());
+        };
+        let mut result = match self.run.take() {
+            Some(mut run) => {
+                let result = self.flush_series(&stream, &mut run);
+                self.run = Some(run);
+                result
+            }
+            None => Ok(()),
+        };
+        result = result.and_then(|()| {
+            stream
+                .log_static(
+                    "run",
+                    &TextDocument::new(outcome_markdown(outcome))
+                        .with_media_type(MediaType::markdown()),
+                )
+                .map_err(|e| self.error(e))
+        });
+        // Whatever failed above, what was logged is flushed and the sink closed, which writes
+        // the .rrd footer.
+        let flushed = stream.flush_blocking().map_err(|e| self.error(e));
+        stream.disconnect();
+        drop(stream);
+        result.and(flushed)
+    }
+}
+
+impl RerunRecorder {
+    /// Buffers `sample`, sends the series when the buffer is full and logs the 3D view at the
+    /// decimated rate.
+    fn record_into(&self, run: &mut RunState, sample: &Sample<'_>) -> Result<()> {
+        let stream = self.stream()?;
+        self.check_sample(run, sample)?;
+        if run.engine_origin_m.is_none() {
+            run.engine_origin_m = Some(sample.engine.position_m);
+        }
+        if run.receiver_origin_m.is_none() {
+            run.receiver_origin_m = sample.receiver.map(|r| r.position_m);
+        }
+        run.series.push(sample);
+        let index = run.sample_count;
+        run.sample_count += 1;
+        if run.series.len() >= FLUSH_ROWS {
+            self.flush_series(stream, run)?;
+        }
+        if index.is_multiple_of(POSE_DECIMATION) {
+            self.log_view(stream, run, sample)?;
+        }
+        Ok(())
+    }
+}
+
+impl std::fmt::Debug for RerunRecorder {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RerunRecorder")
+            .field("target", &self.target)
+            .field("options", &self.options)
+            .field("finished", &self.stream.is_none())
+            .field("samples", &self.run.as_ref().map(|r| r.sample_count))
+            .finish_non_exhaustive()
+    }
+}
+
+/// The stream builder shared by the constructors.
+fn builder() -> RecordingStreamBuilder {
+    // Enabled whatever the RERUN environment variable says: the user asked for this output.
+    RecordingStreamBuilder::new(APPLICATION_ID).enabled(true)
+}
+
+/// A Rerun failure on `target`.
+fn write_error(target: &Path, reason: impl std::fmt::Display) -> Error {
+    Error::Write {
+        path: target.to_path_buf(),
+        reason: reason.to_string(),
+    }
+}
+
+/// `transmitted/<mount>` for each mount; the name is one path part, whatever it contains.
+fn transmitted_paths(info: &RunInfo) -> Vec<EntityPath> {
+    info.mount_names
+        .iter()
+        .map(|name| {
+            EntityPath::from(vec![
+                EntityPathPart::new("transmitted"),
+                EntityPathPart::new(name.as_str()),
+            ])
+        })
+        .collect()
+}
+
+/// The body's displayed pose: its displacement from `origin_m` multiplied by `gain`, and its
+/// orientation.
+fn pose(body: &BodySample, origin_m: [f64; 3], gain: f64) -> Transform3D {
+    let translation_m: [f64; 3] =
+        std::array::from_fn(|i| origin_m[i] + gain * (body.position_m[i] - origin_m[i]));
+    let [x, y, z, w] = unit_quaternion(body.orientation_xyzw);
+    Transform3D::from_translation_rotation(
+        translation_m,
+        Quaternion::from_xyzw([x as f32, y as f32, z as f32, w as f32]),
+    )
+}
+
+/// `q` normalised; the identity for a zero or non-finite `q` (such as a default sample's).
+fn unit_quaternion(q: [f64; 4]) -> [f64; 4] {
+    let norm = q.iter().map(|c| c * c).sum::<f64>().sqrt();
+    if norm.is_finite() && norm > 1e-12 {
+        q.map(|c| c / norm)
+    } else {
+        [0.0, 0.0, 0.0, 1.0]
+    }
+}
+
+/// The inverse of the unit quaternion `[x, y, z, w]`.
+fn conjugate([x, y, z, w]: [f64; 4]) -> [f64; 4] {
+    [-x, -y, -z, w]
+}
+
+/// `v` rotated by the unit quaternion `q` = `[u, w]`: `v + 2 w (u x v) + 2 u x (u x v)`.
+fn rotate(q: [f64; 4], v: [f64; 3]) -> [f64; 3] {
+    let u = [q[0], q[1], q[2]];
+    let w = q[3];
+    let cross = |a: [f64; 3], b: [f64; 3]| {
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
+    };
+    let uv = cross(u, v);
+    let uuv = cross(u, uv);
+    std::array::from_fn(|i| v[i] + 2.0 * (w * uv[i] + uuv[i]))
+}
+
+/// The `mountsim` document: version, scene, rates and chains.
+fn metadata_markdown(info: &RunInfo) -> String {
+    let mut text = format!(
+        "# mountsim {}\n\n\
+         - scene: `{}`\n\
+         - recording rate: {} Hz\n\
+         - duration: {} s\n\
+         - receiver: {}\n\
+         - rotors: {}\n",
+        info.version,
+        info.scene_path,
+        info.record_rate_hz,
+        info.duration_s,
+        if info.receiver_is_body {
+            "body"
+        } else {
+            "fixed"
+        },
+        info.rotor_names.join(", "),
+    );
+    for chain in &info.chains {
+        text.push_str(&format!(
+            "\n## mount `{}`\n\n\
+             - element counts: {}\n\
+             - node masses: {:?} kg\n\
+             - stiffnesses: {:?} N/m\n\
+             - dashpots: {:?} N s/m\n",
+            chain.mount,
+            chain.element_counts.join(", "),
+            chain.node_masses_kg,
+            chain.stiffness_n_m,
+            chain.dashpots_n_s_m,
+        ));
+    }
+    text
+}
+
+/// The `run` document.
+fn outcome_markdown(outcome: &RunOutcome) -> String {
+    match outcome {
+        RunOutcome::Completed { summary } => {
+            let json = serde_json::to_string_pretty(summary)
+                .unwrap_or_else(|e| format!("(the summary cannot be shown: {e})"));
+            format!("# run: completed\n\n## summary\n\n```json\n{json}\n```\n")
+        }
+        RunOutcome::Failed { time_s, message } => {
+            format!("# run: failed\n\nat t = {time_s} s:\n\n```text\n{message}\n```\n")
+        }
+        RunOutcome::Interrupted { time_s } => {
+            format!("# run: interrupted\n\nat t = {time_s} s\n")
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rotate_by_conjugate_undoes_rotate() {
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        // 90 degrees about z.
+        let q = [0.0, 0.0, h, h];
+        let v = rotate(q, [1.0, 0.0, 0.0]);
+        assert!((v[0]).abs() < 1e-12 && (v[1] - 1.0).abs() < 1e-12 && v[2].abs() < 1e-12);
+        let back = rotate(conjugate(q), v);
+        assert!((back[0] - 1.0).abs() < 1e-12 && back[1].abs() < 1e-12);
+    }
+
+    #[test]
+    fn zero_quaternion_is_identity() {
+        assert_eq!(unit_quaternion([0.0; 4]), [0.0, 0.0, 0.0, 1.0]);
+        assert_eq!(unit_quaternion([0.0, 0.0, 0.0, 2.0]), [0.0, 0.0, 0.0, 1.0]);
+    }
+}

@@ -1,0 +1,178 @@
+#!/usr/bin/env python3
+"""Check a mountsim Rerun recording with the Python Rerun SDK (the reader other tools use).
+
+    python check_rrd.py FILE.rrd [--expect-entity PATH ...] [--min-rows N]
+
+It checks that the file starts with the RRD magic ("RRF2") and holds exactly one recording
+of the application "mountsim", read through its footer (manifest) with
+`rerun.experimental.RrdReader(path).store()`, so a file whose writer was not finished fails;
+that every expected entity (such as transmitted/front_left; a leading "/" is optional) is
+there; that every `transmitted/<mount>` series, and there must be at least one, has at least
+N rows on the `sim_time` timeline; and that no entity has the same component both static and
+temporal (static data would hide the temporal data). If the `rerun` CLI is available
+(`python -m rerun`, shipped with the SDK), it also runs `rerun rrd verify FILE`. It prints one
+line, "check_rrd: OK: ...", or "check_rrd: FAIL: ..." on stderr and exits with status 1.
+
+Needs `rerun-sdk==0.36.3`, the version of the Rust `rerun` crate that wrote the file
+(pip install rerun-sdk==0.36.3; it pulls pyarrow and numpy). The `rerun.experimental`
+reader API is new in 0.32 and still marked experimental: pin the version.
+"""
+
+import argparse
+import os
+import subprocess
+import sys
+from collections import defaultdict
+
+RRD_FOURCC = b"RRF2"
+APPLICATION_ID = "mountsim"
+SIM_TIME = "sim_time"
+TRANSMITTED = "/transmitted/"
+
+
+class CheckError(Exception):
+    """A failed check, with the reason."""
+
+
+def normalise(entity):
+    """The entity path as Rerun writes it: with one leading "/"."""
+    return "/" + entity.strip("/")
+
+
+def read_recording(path):
+    """Reads the recording's chunks; returns (rows per (entity, timeline), static components,
+    temporal components, entities)."""
+    try:
+        import rerun.experimental as rrx
+    except ImportError as e:
+        raise CheckError(
+            f"cannot import rerun.experimental ({e}); needs rerun-sdk==0.36.3"
+        ) from e
+
+    reader = rrx.RrdReader(path)
+    recordings = reader.recordings()
+    if len(recordings) != 1:
+        raise CheckError(f"{len(recordings)} recordings in the file, expected 1")
+    entry = recordings[0]
+    if entry.application_id != APPLICATION_ID:
+        raise CheckError(
+            f"application id {entry.application_id!r}, expected {APPLICATION_ID!r}"
+        )
+    try:
+        # Reads the manifest from the footer: fails on a file whose writer was not finished.
+        store = reader.store(store=entry)
+    except Exception as e:  # the reader raises ValueError or its own errors
+        raise CheckError(f"cannot open the recording through its footer: {e}") from e
+
+    rows = defaultdict(int)  # (entity, timeline or None) -> rows
+    static_components = set()  # (entity, component)
+    temporal_components = set()
+    entities = set()
+    for chunk in store.stream():
+        entity = chunk.entity_path
+        entities.add(entity)
+        columns = chunk.to_record_batch().schema.names
+        if chunk.is_static:
+            rows[(entity, None)] += chunk.num_rows
+            target = static_components
+        else:
+            for timeline in chunk.timeline_names:
+                rows[(entity, timeline)] += chunk.num_rows
+            target = temporal_components
+        timelines = set(chunk.timeline_names)
+        for column in columns:
+            if column not in timelines and not column.startswith("rerun."):
+                target.add((entity, column))
+    return rows, static_components, temporal_components, entities
+
+
+def verify_with_cli(path):
+    """Runs `python -m rerun rrd verify` if the CLI is there; returns a note for the report."""
+    env = dict(os.environ)
+    # The CLI's anonymous usage statistics: off for a check (it honours CI=1).
+    env.setdefault("CI", "1")
+    try:
+        result = subprocess.run(
+            [sys.executable, "-m", "rerun", "rrd", "verify", path],
+            capture_output=True,
+            text=True,
+            timeout=300,
+            env=env,
+        )
+    except (OSError, subprocess.TimeoutExpired) as e:
+        return f"rrd verify not run ({e})"
+    output = (result.stdout + result.stderr).strip()
+    if result.returncode != 0:
+        if "No module named" in output:
+            return "rrd verify not available"
+        last = output.splitlines()[-1] if output else f"exit status {result.returncode}"
+        raise CheckError(f"rerun rrd verify failed: {last}")
+    return "rrd verify passed"
+
+
+def check(path, expect_entities, min_rows, run_cli):
+    """Checks the recording at `path`; returns the one-line report or raises CheckError."""
+    with open(path, "rb") as stream:
+        head = stream.read(len(RRD_FOURCC))
+    if head != RRD_FOURCC:
+        raise CheckError(f"not an RRD file of this version (starts with {head!r}, expected {RRD_FOURCC!r})")
+
+    rows, static_components, temporal_components, entities = read_recording(path)
+
+    missing = [e for e in expect_entities if normalise(e) not in entities]
+    if missing:
+        raise CheckError(
+            f"missing entities {missing}; the file has {sorted(entities)}"
+        )
+
+    transmitted = sorted(e for e in entities if e.startswith(TRANSMITTED))
+    if not transmitted:
+        raise CheckError(f"no {TRANSMITTED}<mount> series; the file has {sorted(entities)}")
+    short = {e: rows[(e, SIM_TIME)] for e in transmitted if rows[(e, SIM_TIME)] < min_rows}
+    if short:
+        raise CheckError(f"fewer than {min_rows} rows on {SIM_TIME}: {short}")
+
+    shadowed = sorted(static_components & temporal_components)
+    if shadowed:
+        raise CheckError(f"components both static and temporal (the static hides the rest): {shadowed}")
+
+    note = verify_with_cli(path) if run_cli else "rrd verify skipped"
+    counts = ", ".join(f"{e.lstrip('/')}={rows[(e, SIM_TIME)]}" for e in transmitted)
+    return (
+        f"{path}: {len(entities)} entities, {len(expect_entities)} expected present; "
+        f"{SIM_TIME} rows: {counts}; {note}"
+    )
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("rrd", help="the .rrd file")
+    parser.add_argument(
+        "--expect-entity",
+        action="append",
+        default=[],
+        metavar="PATH",
+        help="an entity that must be present (repeatable), e.g. transmitted/front_left",
+    )
+    parser.add_argument(
+        "--min-rows",
+        type=int,
+        default=1,
+        metavar="N",
+        help="the least number of sim_time rows of each transmitted/<mount> series (default 1)",
+    )
+    parser.add_argument(
+        "--no-cli", action="store_true", help="do not run `python -m rerun rrd verify`"
+    )
+    args = parser.parse_args()
+    try:
+        report = check(args.rrd, args.expect_entity, args.min_rows, not args.no_cli)
+    except (CheckError, OSError) as e:
+        print(f"check_rrd: FAIL: {args.rrd}: {e}", file=sys.stderr)
+        return 1
+    print(f"check_rrd: OK: {report}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
