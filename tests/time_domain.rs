@@ -351,3 +351,56 @@ fn runs_are_deterministic() {
         assert!(x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits()));
     }
 }
+
+/// A run-up of the plain scene from 1000 to 6000 rpm over 5 s: the time domain's
+/// mean-square transmitted acceleration in 500 rpm bands against the steady solve's,
+/// averaged over the same speeds (the sweep is slow enough to be quasi-steady there).
+#[test]
+fn run_up_matches_steady_solve_in_rpm_bands() {
+    let mut v = scene_value("standard-plain-3000rpm");
+    v["speed"] = json!({ "run_up": { "start_rpm": 1000.0, "end_rpm": 6000.0, "start_s": 0.0, "end_s": 5.0 } });
+    v["time"] = json!({ "duration_s": 5.0, "dt_s": 2.0e-5, "record_rate_hz": 10000.0, "metrics_from_s": 0.0 });
+    let model = model_of(&v);
+    let m = run(&model);
+    let linear = LinearModel::assemble(&model);
+    let mut worst = 0.0f64;
+    // Bands from 2000 rpm, i.e. from t = 1 s, the start of the metric window (PHYSICS.md
+    // section 5): before it the sudden start still rings in the lightly damped rigid-body
+    // modes (measured: +3.3 % in 1500-2000 rpm), which no steady solve has.
+    for band in 2..10 {
+        let (lo, hi) = (1000.0 + 500.0 * band as f64, 1500.0 + 500.0 * band as f64);
+        let in_band: Vec<usize> = (0..m.times_s.len())
+            .filter(|&k| m.rpm[k] >= lo && m.rpm[k] < hi)
+            .collect();
+        let time_ms: f64 = (0..4)
+            .map(|i| {
+                in_band
+                    .iter()
+                    .map(|&k| m.transmitted_m_s2[i][k].powi(2))
+                    .sum::<f64>()
+                    / in_band.len() as f64
+            })
+            .sum::<f64>()
+            / 4.0;
+        let n = 200;
+        let steady_ms: f64 = (0..n)
+            .map(|j| {
+                let rpm = lo + (hi - lo) * (j as f64 + 0.5) / n as f64;
+                linear
+                    .steady(&model, rpm)
+                    .overall_transmitted_rms_m_s2(4)
+                    .powi(2)
+            })
+            .sum::<f64>()
+            / n as f64;
+        let err = (time_ms.sqrt() - steady_ms.sqrt()).abs() / steady_ms.sqrt();
+        eprintln!(
+            "{lo:.0}-{hi:.0} rpm: time domain {:.5e}, steady {:.5e} m/s^2 ({:+.2} %)",
+            time_ms.sqrt(),
+            steady_ms.sqrt(),
+            100.0 * (time_ms.sqrt() - steady_ms.sqrt()) / steady_ms.sqrt()
+        );
+        worst = worst.max(err);
+    }
+    assert!(worst < 0.03, "worst band error {worst}");
+}
