@@ -13,6 +13,7 @@
 
 pub mod cli;
 pub mod error;
+pub mod fuzz_entry;
 pub mod linear;
 pub mod material;
 pub mod metrics;
@@ -22,6 +23,7 @@ pub mod plot;
 pub mod record;
 pub mod scene;
 pub mod sim;
+pub mod study;
 pub mod tmm;
 
 pub use error::{Error, Result};

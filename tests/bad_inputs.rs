@@ -1,28 +1,38 @@
-//! Every file in tests/bad_inputs/ through the real binary: a non-zero exit, no panic, and
-//! exactly the message in its `.expected` file.
+//! Every file in tests/bad_inputs/ through the real binary: exit code 1, no panic, nothing
+//! on stdout, and exactly the message in its `.expected` file. The prefix of a file's name
+//! picks the command (see tests/bad_inputs/README.md).
 
 use std::path::Path;
 use std::process::Command;
 
+/// The issue asks for at least this many distinct broken files.
+const AT_LEAST: usize = 25;
+
 fn command_for(name: &str) -> Option<Vec<&'static str>> {
     if name.starts_with("mount-") {
         Some(vec!["bands"])
+    } else if name.starts_with("scene-") {
+        Some(vec!["run", "--quiet"])
     } else {
         None
     }
+}
+
+fn files_with_extension(dir: &Path, extension: &str) -> Vec<std::path::PathBuf> {
+    let mut entries: Vec<_> = std::fs::read_dir(dir)
+        .expect("tests/bad_inputs exists")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == extension))
+        .collect();
+    entries.sort();
+    entries
 }
 
 #[test]
 fn every_bad_input_gets_its_message() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad_inputs");
     let mut checked = 0;
-    let mut entries: Vec<_> = std::fs::read_dir(&dir)
-        .expect("tests/bad_inputs exists")
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|e| e == "json"))
-        .collect();
-    entries.sort();
-    for path in entries {
+    for path in files_with_extension(&dir, "json") {
         let name = path
             .file_name()
             .and_then(|n| n.to_str())
@@ -32,6 +42,11 @@ fn every_bad_input_gets_its_message() {
             command_for(&name).unwrap_or_else(|| panic!("{name}: no command for this prefix"));
         let expected = std::fs::read_to_string(path.with_extension("expected"))
             .unwrap_or_else(|_| panic!("{name}: missing .expected file"));
+        // Each message names a file and gives a reason after it.
+        assert!(
+            expected.starts_with("error: ") && expected.contains(".json"),
+            "{name}: the expected message names no file: {expected}"
+        );
         let out = Command::new(env!("CARGO_BIN_EXE_mountsim"))
             .args(&args)
             .arg(&name)
@@ -47,7 +62,24 @@ fn every_bad_input_gets_its_message() {
         );
         assert!(!stderr.contains("panicked"), "{name}: panic: {stderr}");
         assert_eq!(stderr.trim_end(), expected.trim_end(), "{name}: message");
+        assert!(
+            out.stdout.is_empty(),
+            "{name}: printed on stdout: {}",
+            String::from_utf8_lossy(&out.stdout)
+        );
         checked += 1;
     }
-    assert!(checked >= 11, "only {checked} bad inputs found");
+    assert!(checked >= AT_LEAST, "only {checked} bad inputs found");
+}
+
+#[test]
+fn every_expected_message_has_its_input() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad_inputs");
+    for path in files_with_extension(&dir, "expected") {
+        assert!(
+            path.with_extension("json").is_file(),
+            "{}: no input next to it",
+            path.display()
+        );
+    }
 }

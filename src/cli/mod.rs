@@ -3,6 +3,7 @@
 
 mod args;
 mod bands;
+mod compare;
 mod frf;
 mod output;
 mod run;
@@ -14,6 +15,7 @@ use clap::{Parser, Subcommand};
 
 pub use args::{DampingArg, EndArg};
 pub use output::OutputFile;
+pub use run::RerunTarget;
 pub use steady::{parse_rpm_range, report as steady_report};
 
 /// mountsim: periodic engine mounts, from transfer matrices to the engine on its mounts.
@@ -38,6 +40,10 @@ pub enum Command {
     Steady(steady::SteadyArgs),
     /// Natural frequencies, damping ratios and dominant motions of a scene.
     Modes(steady::ModesArgs),
+    /// Run scenes in parallel and compare what reaches the receiver (insertion loss).
+    Compare(compare::CompareArgs),
+    /// Run a scene and check its RMS metrics against a baseline (exit 1 on a regression).
+    Check(compare::CheckArgs),
 }
 
 /// Runs a parsed command line.
@@ -50,6 +56,8 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         }
         Command::Steady(args) => steady::run(&args)?,
         Command::Modes(args) => steady::run_modes(&args)?,
+        Command::Compare(args) => compare::run_compare(&args)?,
+        Command::Check(args) => return Ok(compare::run_check(&args)?),
     }
     Ok(ExitCode::SUCCESS)
 }

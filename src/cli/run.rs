@@ -104,6 +104,16 @@ pub fn run(args: &RunArgs) -> Result<RunSummary> {
         }
         None => None,
     };
+    #[cfg(feature = "rerun")]
+    if let (Some(r), Some(first)) = (&rerun, model.mounts.first()) {
+        // The first mount's band diagram beside the run (alpha per cell against frequency).
+        let cell = first.mount.continuum_cell(crate::tmm::Damping::Hysteretic);
+        let frequencies: Vec<f64> = (0..=500).map(|i| 10.0 + 10.0 * i as f64).collect();
+        let mut mu = Vec::new();
+        crate::tmm::band_structure_into(&cell, &frequencies, &mut mu);
+        let alpha: Vec<f64> = mu.iter().map(|m| m.alpha_np).collect();
+        r.log_band_diagram(&frequencies, &alpha)?;
+    }
     #[cfg(not(feature = "rerun"))]
     if rerun_target.is_some() {
         return Err(Error::argument(

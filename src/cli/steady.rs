@@ -129,10 +129,12 @@ pub fn parse_rpm_range(s: &str) -> Result<Vec<f64>> {
     if step <= 0.0 {
         return Err(bad("STEP must be positive".into()));
     }
-    let n = ((to - from) / step + 1e-9).floor() as usize;
-    if n > 10_000_000 {
-        return Err(bad(format!("{} points is too many", n + 1)));
+    // Counted in floating point first: a huge count must not overflow the integer.
+    let count = ((to - from) / step + 1e-9).floor() + 1.0;
+    if count > 1.0e7 {
+        return Err(bad(format!("{count:.3e} points is too many (at most 1e7)")));
     }
+    let n = count as usize - 1;
     Ok((0..=n).map(|i| from + step * i as f64).collect())
 }
 

@@ -3,6 +3,10 @@
 //! mounts (`sqrt(mean_i rms_i^2)`), its peak, the dynamic bottom-force RMS, the engine's
 //! acceleration RMS, and harmonic amplitudes by DFT over a whole number of periods.
 
+mod analysis;
+
+pub use analysis::{octave_bands, order_rms, rpm_bands, OctaveBand, RpmBand};
+
 use num_complex::Complex64;
 use serde::Serialize;
 
@@ -48,6 +52,8 @@ pub struct MetricsRecorder {
     pub times_s: Vec<f64>,
     /// Crank speed per sample, rpm.
     pub rpm: Vec<f64>,
+    /// Crank angle per sample, rad.
+    pub crank_angle_rad: Vec<f64>,
     /// Transmitted acceleration per mount per sample, m/s^2.
     pub transmitted_m_s2: Vec<Vec<f64>>,
     /// Bottom force per mount per sample, N.
@@ -164,6 +170,7 @@ impl Recorder for MetricsRecorder {
         }
         self.times_s.push(s.time_s);
         self.rpm.push(s.rpm);
+        self.crank_angle_rad.push(s.crank_angle_rad);
         for (i, m) in s.mounts.iter().enumerate() {
             self.transmitted_m_s2[i].push(m.transmitted_acceleration_m_s2);
             self.bottom_force_n[i].push(m.bottom_force_n);

@@ -18,6 +18,91 @@ use crate::scene::{
 /// Relative tolerance of the attachment geometry (alignment and length).
 const GEOMETRY_TOLERANCE: f64 = 1e-6;
 
+/// Most chain nodes over all mounts of a scene. The linear model is dense (`n^2` entries per
+/// matrix), so a chain of millions of nodes would exhaust memory rather than run; 4000
+/// nodes keep each matrix near 128 MB, far above any mount lumped for a realistic `f_max`
+/// (the standard scenes have 164).
+pub const MAX_CHAIN_NODES: usize = 4000;
+
+/// Most segments of one mount in a scene, cells expanded (`cells` times the cell's segments,
+/// plus the ends). The chain is built, and the length summed, segment by segment, so a
+/// mount of 10^12 cells would never finish converting.
+pub const MAX_SEGMENTS: usize = 4000;
+
+/// Most chain sub-steps per body step (`dt_s / chain_substep_max_s`, rounded up).
+pub const MAX_CHAIN_SUBSTEPS: usize = 1_000_000;
+
+/// `value <= bound`, false if either is NaN: a check written with it fails on a NaN.
+fn at_most(value: f64, bound: f64) -> bool {
+    value <= bound
+}
+
+/// A number for messages, to 7 significant digits without trailing zeros: close enough to
+/// the exact value that a recording rate quoted this way passes its check (which allows
+/// 1e-6 relative), short enough to read (`50000`, not `49999.99999999999`).
+fn fmt_sig(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let magnitude = x.abs().log10().floor();
+    if !(-4.0..=15.0).contains(&magnitude) {
+        let s = format!("{x:.6e}");
+        let (mantissa, exponent) = s.split_once('e').unwrap_or((&s, "0"));
+        let mantissa = mantissa.trim_end_matches('0').trim_end_matches('.');
+        return format!("{mantissa}e{exponent}");
+    }
+    let decimals = (6.0 - magnitude).max(0.0) as usize;
+    let s = format!("{x:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+/// A vector in metres for messages: `(x, y, z)` to the micrometre.
+fn fmt_m(v: &Vector3<f64>) -> String {
+    format!("({:.6}, {:.6}, {:.6}) m", v.x, v.y, v.z)
+}
+
+/// The names of `points` for messages: `a, b, c`, or `none`.
+fn point_names(points: &std::collections::BTreeMap<String, [f64; 3]>) -> String {
+    if points.is_empty() {
+        "none".to_string()
+    } else {
+        points.keys().cloned().collect::<Vec<_>>().join(", ")
+    }
+}
+
+/// An error of a mount file read for a scene, with the scene's field that names the file
+/// added to the reason (the error itself names the mount file).
+fn from_mount_file(e: Error, scene: &Path, field: &str) -> Error {
+    let context = format!("; read as {field} of {}", scene.display());
+    match e {
+        Error::Field {
+            path,
+            field,
+            reason,
+        } => Error::Field {
+            path,
+            field,
+            reason: format!("{reason}{context}"),
+        },
+        Error::Syntax {
+            path,
+            line,
+            column,
+            reason,
+        } => Error::Syntax {
+            path,
+            line,
+            column,
+            reason: format!("{reason}{context}"),
+        },
+        other => other,
+    }
+}
+
 struct Ctx<'a> {
     path: &'a Path,
 }
@@ -97,6 +182,7 @@ impl Model {
             return Err(ctx.err("mounts", "a scene needs at least one mount"));
         }
         let mut mounts = Vec::new();
+        let mut chain_nodes_in_scene = 0usize;
         for (i, spec) in scene.mounts.iter().enumerate() {
             let field = |f: &str| format!("mounts[{i}].{f}");
             let mount_file = match (&spec.mount_file, &spec.mount) {
@@ -114,25 +200,75 @@ impl Model {
                             format!("no mount file at {}", mount_path.display()),
                         ));
                     }
-                    let parsed: MountFile = read_json(&mount_path)?;
+                    let parsed: MountFile = read_json(&mount_path)
+                        .map_err(|e| from_mount_file(e, path, &field("mount_file")))?;
                     (parsed, Some(mount_path))
                 }
                 (None, Some(inline)) => (inline.clone(), None),
-                _ => {
+                (Some(_), Some(_)) => {
                     return Err(ctx.err(
                         format!("mounts[{i}]"),
-                        "give exactly one of mount_file and mount",
+                        "gives both mount_file and mount: give exactly one",
+                    ))
+                }
+                (None, None) => {
+                    return Err(ctx.err(
+                        format!("mounts[{i}]"),
+                        "gives neither mount_file nor mount: give exactly one",
                     ))
                 }
             };
             let (file, mount_path) = mount_file;
             let mount = file.to_mount(&spec.name).map_err(|e| match &mount_path {
-                Some(p) => Error::field(p, e.field, e.reason),
+                Some(p) => from_mount_file(
+                    Error::field(p, e.field, e.reason),
+                    path,
+                    &field("mount_file"),
+                ),
                 None => ctx.err(field(&format!("mount.{}", e.field)), e.reason),
             })?;
+            let segments = mount
+                .cell()
+                .len()
+                .saturating_mul(mount.cells())
+                .saturating_add(mount.engine_end().len())
+                .saturating_add(mount.receiver_end().len());
+            if segments > MAX_SEGMENTS {
+                let blame = match &mount_path {
+                    Some(_) => field("mount_file"),
+                    None => field("mount.cells"),
+                };
+                return Err(ctx.err(
+                    blame,
+                    format!(
+                        "{} cells of {} segments make {} segments; a mount in a scene has at most {MAX_SEGMENTS}",
+                        mount.cells(),
+                        mount.cell().len(),
+                        fmt_count(segments)
+                    ),
+                ));
+            }
             let lumping = lumping(&ctx, i, &spec.lumping, &mount)?;
+            let nodes = chain_nodes(&mount, &lumping);
+            chain_nodes_in_scene = chain_nodes_in_scene.saturating_add(nodes);
+            if chain_nodes_in_scene > MAX_CHAIN_NODES {
+                let blame = if spec.lumping.f_max_hz.is_some() {
+                    field("lumping.f_max_hz")
+                } else {
+                    field("lumping")
+                };
+                return Err(ctx.err(
+                    blame,
+                    format!(
+                        "this mount's chain has {} nodes, {} with the mounts before it; a scene holds at most {MAX_CHAIN_NODES} (its linear model is dense): use fewer elements",
+                        fmt_count(nodes),
+                        fmt_count(chain_nodes_in_scene)
+                    ),
+                ));
+            }
             let chain = LumpedChain::of_mount(&mount, &lumping)
                 .map_err(|e| ctx.err(field(&format!("lumping.{}", e.field)), e.reason))?;
+            check_chain(&ctx, &field("mount"), &chain)?;
             if let Some(f) = spec.lumping.f_max_hz {
                 let f_exc = max_excitation_hz(&rotors, &speed);
                 if f < f_exc {
@@ -147,6 +283,15 @@ impl Model {
                 ctx.non_negative(&field("lateral_stiffness_n_m"), spec.lateral_stiffness_n_m)?;
             let f_ref = ctx.positive(&field("damping_reference_hz"), spec.damping_reference_hz)?;
             let omega_ref = std::f64::consts::TAU * f_ref;
+            let dashpots_n_s_m = chain.dashpots_n_s_m(omega_ref);
+            if let Some(j) = dashpots_n_s_m.iter().position(|c| !c.is_finite()) {
+                return Err(ctx.err(
+                    field("damping_reference_hz"),
+                    format!(
+                        "{f_ref} Hz makes the dashpot of chain spring {j} infinite (c = eta k / omega_ref)"
+                    ),
+                ));
+            }
             let engine_point = *scene
                 .engine
                 .points_m
@@ -154,15 +299,20 @@ impl Model {
                 .ok_or_else(|| {
                     ctx.err(
                         field("engine_point"),
-                        format!("no point \"{}\" in engine.points_m", spec.engine_point),
+                        format!(
+                            "no point \"{}\" in engine.points_m (it has {})",
+                            spec.engine_point,
+                            point_names(&scene.engine.points_m)
+                        ),
                     )
                 })?;
             let receiver_point = *receiver_points.get(&spec.receiver_point).ok_or_else(|| {
                 ctx.err(
                     field("receiver_point"),
                     format!(
-                        "no point \"{}\" among the receiver's points_m",
-                        spec.receiver_point
+                        "no point \"{}\" among the receiver's points_m (it has {})",
+                        spec.receiver_point,
+                        point_names(&receiver_points)
                     ),
                 )
             })?;
@@ -175,18 +325,27 @@ impl Model {
                 None => receiver_point,
             };
             let span = bottom - top;
+            if !(span.iter().all(|x| x.is_finite())) {
+                return Err(ctx.err(
+                    field("receiver_point"),
+                    "the attachment points are too far apart to compute with",
+                ));
+            }
             let length = mount.length_m();
             let off_axis = span.cross(&axis).norm();
-            if off_axis > GEOMETRY_TOLERANCE * length {
+            if !at_most(off_axis, GEOMETRY_TOLERANCE * length) {
                 return Err(ctx.err(
                     field("axis"),
                     format!(
-                        "the attachment points are not on the axis: from the engine point {:?} to the receiver point {:?} (world) is {:?}, {:.6} m off the axis",
-                        top.as_slice(), bottom.as_slice(), span.as_slice(), off_axis
+                        "the attachment points are not on the axis {}: the engine point is at {} and the receiver point at {} (world, unloaded), {:.6} m off the axis",
+                        fmt_axis(&axis),
+                        fmt_m(&top),
+                        fmt_m(&bottom),
+                        off_axis
                     ),
                 ));
             }
-            if (span.norm() - length).abs() > GEOMETRY_TOLERANCE * length {
+            if !at_most((span.norm() - length).abs(), GEOMETRY_TOLERANCE * length) {
                 return Err(ctx.err(
                     field("receiver_point"),
                     format!(
@@ -196,9 +355,17 @@ impl Model {
                     ),
                 ));
             }
+            let source = match &mount_path {
+                Some(p) => p
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_else(|| "mount".into()),
+                None => "inline".into(),
+            };
             mounts.push(MountModel {
                 name: spec.name.clone(),
-                dashpots_n_s_m: chain.dashpots_n_s_m(omega_ref),
+                source,
+                dashpots_n_s_m,
                 mount,
                 lumping,
                 chain,
@@ -215,6 +382,7 @@ impl Model {
             .map(|m| (m.chain.node_masses_kg()[0], m.engine_point_m))
             .collect();
         let engine = engine_raw.with_point_masses(&engine_masses);
+        check_body(&ctx, "engine", &engine)?;
         let receiver = match (&scene.receiver, receiver_raw) {
             (ReceiverSpec::Body(spec), Some(raw)) => {
                 let masses: Vec<(f64, Vector3<f64>)> = mounts
@@ -243,10 +411,9 @@ impl Model {
                         })
                     })
                     .collect::<Result<Vec<_>>>()?;
-                Receiver::Body {
-                    body: raw.with_point_masses(&masses),
-                    ground,
-                }
+                let body = raw.with_point_masses(&masses);
+                check_body(&ctx, "receiver.body", &body)?;
+                Receiver::Body { body, ground }
             }
             _ => Receiver::Fixed,
         };
@@ -263,6 +430,95 @@ impl Model {
             time,
             warnings,
         })
+    }
+}
+
+/// A count for messages; `usize::MAX` (a saturated sum) reads as "more than" that.
+fn fmt_count(n: usize) -> String {
+    if n == usize::MAX {
+        format!("more than {}", usize::MAX - 1)
+    } else {
+        n.to_string()
+    }
+}
+
+/// A unit axis for messages: `[0, 0, 1]`, each component to 6 digits.
+fn fmt_axis(axis: &Unit<Vector3<f64>>) -> String {
+    let c: Vec<String> = axis
+        .iter()
+        .map(|x| {
+            let s = format!("{x:.6}");
+            let s = s.trim_end_matches('0').trim_end_matches('.');
+            if s == "-0" {
+                "0".to_string()
+            } else {
+                s.to_string()
+            }
+        })
+        .collect();
+    format!("[{}]", c.join(", "))
+}
+
+/// The number of nodes of the chain of `mount` under `lumping`, without building it
+/// (saturating, so that an absurd element count gives `usize::MAX`, not an overflow).
+fn chain_nodes(mount: &crate::mount::Mount, lumping: &MountLumping) -> usize {
+    let elements = |lumps: &[SegmentLumping]| {
+        lumps.iter().fold(0usize, |sum, l| match *l {
+            SegmentLumping::Rigid => sum,
+            SegmentLumping::Elements(n) => sum.saturating_add(n),
+        })
+    };
+    elements(&lumping.cell)
+        .saturating_mul(mount.cells())
+        .saturating_add(elements(&lumping.engine_end))
+        .saturating_add(elements(&lumping.receiver_end))
+        .saturating_add(1)
+}
+
+/// Every node mass and spring stiffness of a chain is positive and finite. The mount's own
+/// numbers are, but their products (density times volume, modulus times area over length)
+/// can leave the range of `f64`.
+fn check_chain(ctx: &Ctx, field: &str, chain: &LumpedChain) -> Result<()> {
+    let good = |x: f64| x.is_finite() && x > 0.0;
+    if let Some((j, m)) = chain
+        .node_masses_kg()
+        .iter()
+        .enumerate()
+        .find(|(_, m)| !good(**m))
+    {
+        return Err(ctx.err(
+            field,
+            format!("its lumped chain's node {j} has the mass {m:e} kg: the mount's densities and sizes are out of range"),
+        ));
+    }
+    if let Some((j, k)) = chain
+        .springs()
+        .iter()
+        .map(|s| s.stiffness_n_m)
+        .enumerate()
+        .find(|(_, k)| !good(*k))
+    {
+        return Err(ctx.err(
+            field,
+            format!("its lumped chain's spring {j} has the stiffness {k:e} N/m: the mount's moduli and sizes are out of range"),
+        ));
+    }
+    Ok(())
+}
+
+/// The mass properties of a body, with the chain end nodes added, are finite (each input is,
+/// but products of huge ones may not be).
+fn check_body(ctx: &Ctx, field: &str, body: &Body) -> Result<()> {
+    let finite = body.mass_kg.is_finite()
+        && body.inertia_kg_m2.iter().all(|x| x.is_finite())
+        && body.center_of_mass_m.iter().all(|x| x.is_finite());
+    if finite {
+        Ok(())
+    } else {
+        Err(ctx.err(
+            field,
+            "its mass properties (with the mount ends bolted to it) are not finite: its numbers are out of range",
+        ))
     }
 }
 
@@ -296,11 +552,18 @@ fn body(ctx: &Ctx, field: &str, spec: &BodySpec) -> Result<Body> {
                 ctx.positive(&format!("{}[{i}]", f("inertia.uniform_box.size_m")), *s)?;
             }
             let [a, b, c] = *size_m;
-            Matrix3::from_diagonal(&Vector3::new(
+            let inertia = Matrix3::from_diagonal(&Vector3::new(
                 mass * (b * b + c * c) / 12.0,
                 mass * (a * a + c * c) / 12.0,
                 mass * (a * a + b * b) / 12.0,
-            ))
+            ));
+            if !inertia.iter().all(|x| x.is_finite()) {
+                return Err(ctx.err(
+                    f("inertia.uniform_box"),
+                    "the inertia of this box is not finite: its mass and sizes are out of range",
+                ));
+            }
+            inertia
         }
         InertiaSpec::Tensor { kg_m2 } => {
             let field = f("inertia.tensor.kg_m2");
@@ -309,30 +572,51 @@ fn body(ctx: &Ctx, field: &str, spec: &BodySpec) -> Result<Body> {
                 return Err(ctx.err(&field, "every entry must be finite"));
             }
             let scale = m.abs().max();
-            if (m - m.transpose()).abs().max() > 1e-9 * scale {
-                return Err(ctx.err(&field, "the tensor must be symmetric"));
-            }
-            let eig = SymmetricEigen::new(m);
-            let p = eig.eigenvalues;
-            if p.iter().any(|&x| x <= 0.0) {
+            let asymmetry = m - m.transpose();
+            if !at_most(asymmetry.abs().max(), 1e-9 * scale) {
+                let (a, b) = asymmetry.abs().iamax_full();
+                let (i, j) = (a.min(b), a.max(b));
                 return Err(ctx.err(
                     &field,
                     format!(
-                        "principal moments must be positive (got {:.6e}, {:.6e}, {:.6e})",
-                        p[0], p[1], p[2]
+                        "the tensor must be symmetric (kg_m2[{i}][{j}] = {} but kg_m2[{j}][{i}] = {})",
+                        m[(i, j)],
+                        m[(j, i)]
                     ),
                 ));
             }
-            for (i, j, k) in [(0, 1, 2), (1, 2, 0), (2, 0, 1)] {
-                if p[i] + p[j] < p[k] * (1.0 - 1e-12) {
-                    return Err(ctx.err(
-                        &field,
-                        format!(
-                            "principal moments {:.6e}, {:.6e}, {:.6e} kg m^2 break the triangle inequality ({:.6e} + {:.6e} < {:.6e}): no body has them",
-                            p[0], p[1], p[2], p[i], p[j], p[k]
-                        ),
-                    ));
-                }
+            // A bounded iteration: entries near the end of the f64 range could keep the
+            // unbounded one from converging.
+            let Some(eig) = SymmetricEigen::try_new(m, f64::EPSILON, 1000) else {
+                return Err(ctx.err(
+                    &field,
+                    "its principal moments cannot be computed: the entries are out of range",
+                ));
+            };
+            let mut p = [eig.eigenvalues[0], eig.eigenvalues[1], eig.eigenvalues[2]];
+            if !p.iter().all(|x| x.is_finite()) {
+                return Err(ctx.err(
+                    &field,
+                    "its principal moments are not finite: the entries are out of range",
+                ));
+            }
+            p.sort_by(f64::total_cmp);
+            let moments = format!("{}, {} and {}", fmt_sig(p[0]), fmt_sig(p[1]), fmt_sig(p[2]));
+            if p[0] <= 0.0 {
+                return Err(ctx.err(
+                    &field,
+                    format!("principal moments must be positive (got {moments} kg m^2)"),
+                ));
+            }
+            // Sorted, only the two smallest can fail to add up to the largest.
+            if p[0] + p[1] < p[2] * (1.0 - 1e-12) {
+                return Err(ctx.err(
+                    &field,
+                    format!(
+                        "the principal moments {moments} kg m^2 break the triangle inequality ({} + {} < {}): no rigid body has them",
+                        fmt_sig(p[0]), fmt_sig(p[1]), fmt_sig(p[2])
+                    ),
+                ));
             }
             m
         }
@@ -503,6 +787,29 @@ fn lumping(
             Ok(MountLumping::automatic(mount, &LumpingRule::for_f_max(f)))
         }
         (None, Some(cell)) => {
+            for (group, list, segments) in [
+                ("engine_end", &spec.engine_end, mount.engine_end()),
+                ("cell", cell, mount.cell()),
+                ("receiver_end", &spec.receiver_end, mount.receiver_end()),
+            ] {
+                if list.len() != segments.len() {
+                    let whose = match group {
+                        "cell" => "the cell",
+                        "engine_end" => "the engine end",
+                        _ => "the receiver end",
+                    };
+                    return Err(ctx.err(
+                        format!("{field}.{group}"),
+                        format!(
+                            "{} {} for {whose}'s {} {}: give one per segment, an element count or \"rigid\"",
+                            list.len(),
+                            if list.len() == 1 { "entry" } else { "entries" },
+                            segments.len(),
+                            if segments.len() == 1 { "segment" } else { "segments" },
+                        ),
+                    ));
+                }
+            }
             let entries = |group: &str, list: &[LumpEntry]| -> Result<Vec<SegmentLumping>> {
                 list.iter()
                     .enumerate()
@@ -545,23 +852,54 @@ fn time_settings(ctx: &Ctx, scene: &SceneFile, max_excitation_hz: f64) -> Result
     if from >= duration {
         return Err(ctx.err(
             "time.metrics_from_s",
-            format!("the metric window starts at {from} s, not before the end of the run at {duration} s"),
+            format!("the metric window starts at {from} s, at or after the end of the run (time.duration_s = {duration} s): it must start before the end"),
         ));
     }
     if rate < 2.5 * max_excitation_hz {
         return Err(ctx.err(
             "time.record_rate_hz",
+            {
+                let lowest = 2.5 * max_excitation_hz;
+                // The lowest rate that is also 1/dt_s over a whole number.
+                let n = (1.0 / (lowest * dt)).floor();
+                let usable = if n >= 1.0 {
+                    format!(
+                        "; the lowest usable with dt_s = {dt} s is {} Hz (1/dt_s / {n})",
+                        fmt_sig(1.0 / (n * dt))
+                    )
+                } else {
+                    format!("; even 1/dt_s = {} Hz is below it: lower dt_s", fmt_sig(1.0 / dt))
+                };
+                format!(
+                    "{rate} Hz is below {} Hz, 2.5 times the highest excitation frequency ({} Hz){usable}",
+                    fmt_sig(lowest),
+                    fmt_sig(max_excitation_hz)
+                )
+            },
+        ));
+    }
+    let steps_per_sample = 1.0 / (rate * dt);
+    if steps_per_sample < 1.0 - 1e-6 {
+        return Err(ctx.err(
+            "time.record_rate_hz",
             format!(
-                "{rate} Hz is below 2.5 times the highest excitation frequency {max_excitation_hz:.1} Hz (at least {:.1} Hz)",
-                2.5 * max_excitation_hz
+                "{rate} Hz is above the step rate 1/dt_s = {} Hz (dt_s = {dt} s): the recording rate is 1/dt_s divided by a whole number",
+                fmt_sig(1.0 / dt)
             ),
         ));
     }
-    let every = (1.0 / (rate * dt)).round();
-    if every < 1.0 || ((1.0 / (every * dt)) - rate).abs() > 1e-6 * rate {
+    let every = steps_per_sample.round().max(1.0);
+    if !at_most(((1.0 / (every * dt)) - rate).abs(), 1e-6 * rate) {
+        let below = steps_per_sample.ceil();
+        let above = steps_per_sample.floor().max(1.0);
         return Err(ctx.err(
             "time.record_rate_hz",
-            format!("{rate} Hz must be 1/dt_s divided by a whole number (dt_s = {dt} s)"),
+            format!(
+                "{rate} Hz is not 1/dt_s = {} Hz divided by a whole number (dt_s = {dt} s): the nearest are {} Hz (/ {below}) and {} Hz (/ {above})",
+                fmt_sig(1.0 / dt),
+                fmt_sig(1.0 / (below * dt)),
+                fmt_sig(1.0 / (above * dt))
+            ),
         ));
     }
     let test_window_s = match (t.test_duration_s, t.test_metrics_from_s) {
@@ -572,17 +910,27 @@ fn time_settings(ctx: &Ctx, scene: &SceneFile, max_excitation_hz: f64) -> Result
             if f >= d {
                 return Err(ctx.err(
                     "time.test_metrics_from_s",
-                    format!("must be before test_duration_s ({f} s, {d} s)"),
+                    format!("the test's metric window starts at {f} s, at or after the end of the test run (time.test_duration_s = {d} s): it must start before the end"),
                 ));
             }
             Some((d, f))
         }
         (None, Some(_)) => return Err(ctx.err("time.test_metrics_from_s", "needs test_duration_s")),
     };
+    let substeps = (dt / chain_max).ceil().max(1.0);
+    if !at_most(substeps, MAX_CHAIN_SUBSTEPS as f64) {
+        return Err(ctx.err(
+            "time.chain_substep_max_s",
+            format!(
+                "{} s would need {substeps} chain sub-steps per body step (dt_s = {dt} s); at most {MAX_CHAIN_SUBSTEPS} are supported",
+                fmt_sig(chain_max)
+            ),
+        ));
+    }
     Ok(TimeSettings {
         duration_s: duration,
         dt_s: dt,
-        chain_substeps: (dt / chain_max).ceil().max(1.0) as usize,
+        chain_substeps: substeps as usize,
         record_rate_hz: 1.0 / (every * dt),
         record_every: every as usize,
         metrics_from_s: from,

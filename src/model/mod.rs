@@ -77,6 +77,8 @@ impl Body {
 pub struct MountModel {
     /// Name in reports.
     pub name: String,
+    /// Where the mount came from: its file's stem, or "inline".
+    pub source: String,
     /// The mount.
     pub mount: Mount,
     /// Its lumping.

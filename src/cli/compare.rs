@@ -1,0 +1,452 @@
+//! `mountsim compare` and `mountsim check`.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::Args;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::output::OutputFile;
+use crate::error::{Error, Result};
+use crate::plot::{self, FrfSeries};
+use crate::scene::read_json;
+use crate::study::{analyse, check, run_scene, Baseline, ComparisonFile, SceneAnalysis};
+
+/// Arguments of `mountsim compare`.
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    /// A comparison file, or several scene files (then give --reference).
+    #[arg(required = true)]
+    pub files: Vec<PathBuf>,
+    /// The reference scene when scene files are given.
+    #[arg(long, value_name = "SCENE")]
+    pub reference: Option<PathBuf>,
+    /// Use each scene's shortened test duration.
+    #[arg(long)]
+    pub test_duration: bool,
+    /// Width of the rpm bands of run-ups, rpm.
+    #[arg(long, value_name = "RPM")]
+    pub rpm_band_width: Option<f64>,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+    /// Plot: transmitted RMS against rpm (run-ups) or octave bands (steady), all overlaid.
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// Replace output files that exist.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// Insertion loss `20 log10(reference / value)`, dB.
+pub fn insertion_loss_db(reference: f64, value: f64) -> f64 {
+    20.0 * (reference / value).log10()
+}
+
+#[derive(Debug, Serialize)]
+struct Scored {
+    #[serde(flatten)]
+    analysis: SceneAnalysis,
+    insertion_loss_db: f64,
+    order_insertion_loss_db: Vec<f64>,
+    octave_insertion_loss_db: Vec<f64>,
+    rpm_band_insertion_loss_db: Vec<f64>,
+    rpm_band_order_insertion_loss_db: Vec<Vec<f64>>,
+}
+
+fn resolve(base: &Path, file: &str) -> PathBuf {
+    let p = Path::new(file);
+    if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        base.parent().unwrap_or(Path::new(".")).join(p)
+    }
+}
+
+/// Runs `mountsim compare`.
+pub fn run_compare(args: &CompareArgs) -> Result<()> {
+    let (reference, mut scenes, width) = if args.files.len() == 1 && args.reference.is_none() {
+        let path = &args.files[0];
+        let file: ComparisonFile = read_json(path)?;
+        let reference = resolve(path, &file.reference);
+        let scenes: Vec<PathBuf> = file.scenes.iter().map(|s| resolve(path, s)).collect();
+        for (i, s) in scenes
+            .iter()
+            .enumerate()
+            .chain(std::iter::once((usize::MAX, &reference)))
+        {
+            if !s.is_file() {
+                let field = if i == usize::MAX {
+                    "reference".to_string()
+                } else {
+                    format!("scenes[{i}]")
+                };
+                return Err(Error::field(
+                    path,
+                    field,
+                    format!("no scene file at {}", s.display()),
+                ));
+            }
+        }
+        if !(file.rpm_band_width.is_finite() && file.rpm_band_width > 0.0) {
+            return Err(Error::field(
+                path,
+                "rpm_band_width",
+                "must be positive and finite",
+            ));
+        }
+        (reference, scenes, file.rpm_band_width)
+    } else {
+        let reference = args.reference.clone().ok_or_else(|| {
+            Error::argument(
+                "--reference",
+                "give the reference scene when comparing scene files",
+            )
+        })?;
+        (reference, args.files.clone(), 500.0)
+    };
+    let width = args.rpm_band_width.unwrap_or(width);
+    if !scenes.contains(&reference) {
+        scenes.insert(0, reference.clone());
+    }
+    let plot_file = match &args.plot {
+        Some(p) => Some(OutputFile::prepare(p, args.force)?),
+        None => None,
+    };
+    let runs: Vec<Result<SceneAnalysis>> = scenes
+        .par_iter()
+        .map(|p| run_scene(p, args.test_duration).map(|r| analyse(&r, width)))
+        .collect();
+    let analyses = runs.into_iter().collect::<Result<Vec<_>>>()?;
+    let reference_index = scenes.iter().position(|s| *s == reference).unwrap_or(0);
+    let r = analyses[reference_index].clone();
+    let scored: Vec<Scored> = analyses
+        .into_iter()
+        .map(|a| {
+            let il = insertion_loss_db(
+                r.summary.transmitted_rms_m_s2,
+                a.summary.transmitted_rms_m_s2,
+            );
+            let order_il = a
+                .orders
+                .iter()
+                .zip(&r.orders)
+                .map(|(x, y)| insertion_loss_db(y.rms_m_s2, x.rms_m_s2))
+                .collect();
+            let octave_il = a
+                .octave_bands
+                .iter()
+                .zip(&r.octave_bands)
+                .map(|(x, y)| insertion_loss_db(y.rms_m_s2, x.rms_m_s2))
+                .collect();
+            let band_pairs: Vec<_> = a
+                .rpm_bands
+                .iter()
+                .filter_map(|b| {
+                    r.rpm_bands
+                        .iter()
+                        .find(|rb| rb.lower_rpm == b.lower_rpm)
+                        .map(|rb| (b, rb))
+                })
+                .collect();
+            let band_il = band_pairs
+                .iter()
+                .map(|(b, rb)| insertion_loss_db(rb.rms_m_s2, b.rms_m_s2))
+                .collect();
+            let band_order_il = band_pairs
+                .iter()
+                .map(|(b, rb)| {
+                    b.order_rms_m_s2
+                        .iter()
+                        .zip(&rb.order_rms_m_s2)
+                        .map(|(x, y)| insertion_loss_db(*y, *x))
+                        .collect()
+                })
+                .collect();
+            Scored {
+                analysis: a,
+                insertion_loss_db: il,
+                order_insertion_loss_db: order_il,
+                octave_insertion_loss_db: octave_il,
+                rpm_band_insertion_loss_db: band_il,
+                rpm_band_order_insertion_loss_db: band_order_il,
+            }
+        })
+        .collect();
+
+    if let Some(file) = plot_file {
+        let series: Vec<FrfSeries> = scored
+            .iter()
+            .map(|s| FrfSeries {
+                label: label(&s.analysis),
+                points: if s.analysis.steady {
+                    s.analysis
+                        .octave_bands
+                        .iter()
+                        .map(|b| (b.center_hz, 20.0 * b.rms_m_s2.log10()))
+                        .collect()
+                } else {
+                    s.analysis
+                        .rpm_bands
+                        .iter()
+                        .map(|b| (0.5 * (b.lower_rpm + b.upper_rpm), 20.0 * b.rms_m_s2.log10()))
+                        .collect()
+                },
+                dashed: false,
+            })
+            .collect();
+        let steady = scored.iter().all(|s| s.analysis.steady);
+        let (title, x) = if steady {
+            (
+                "transmitted acceleration by octave band",
+                "octave band centre (Hz)",
+            )
+        } else {
+            ("transmitted acceleration in rpm bands", "crank speed (rpm)")
+        };
+        plot::curves(
+            file.partial_path(),
+            title,
+            x,
+            "RMS (dB re 1 m/s^2)",
+            &series,
+        )
+        .map_err(|reason| Error::Write {
+            path: file.target().to_path_buf(),
+            reason,
+        })?;
+        let path = file.commit()?;
+        eprintln!("wrote {}", path.display());
+    }
+
+    if args.json {
+        let v =
+            serde_json::json!({ "reference": reference.display().to_string(), "scenes": scored });
+        let text = serde_json::to_string_pretty(&v).map_err(|e| Error::Write {
+            path: "<stdout>".into(),
+            reason: e.to_string(),
+        })?;
+        println!("{text}");
+        return Ok(());
+    }
+    print_tables(&reference, &scored);
+    Ok(())
+}
+
+fn label(a: &SceneAnalysis) -> String {
+    Path::new(&a.scene)
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| a.scene.clone())
+}
+
+fn print_tables(reference: &Path, scored: &[Scored]) {
+    println!("reference: {}", reference.display());
+    let orders: Vec<f64> = scored
+        .first()
+        .map(|s| s.analysis.orders.iter().map(|o| o.order).collect())
+        .unwrap_or_default();
+    let mut header = format!(
+        "{:<38} {:<22} {:>5} {:>12} {:>8}",
+        "scene", "mount", "cells", "RMS m/s^2", "IL dB"
+    );
+    for o in &orders {
+        header.push_str(&format!(" {:>11}", format!("order {o} IL")));
+    }
+    println!("{header}");
+    for s in scored {
+        let mut row = format!(
+            "{:<38} {:<22} {:>5} {:>12.4e} {:>8.2}",
+            label(&s.analysis),
+            s.analysis.mount,
+            s.analysis.cells,
+            s.analysis.summary.transmitted_rms_m_s2,
+            s.insertion_loss_db
+        );
+        for il in &s.order_insertion_loss_db {
+            row.push_str(&format!(" {il:>11.2}"));
+        }
+        println!("{row}");
+    }
+    if scored.iter().any(|s| !s.analysis.rpm_bands.is_empty()) {
+        let bands: Vec<(f64, f64)> = scored[0]
+            .analysis
+            .rpm_bands
+            .iter()
+            .map(|b| (b.lower_rpm, b.upper_rpm))
+            .collect();
+        for (k, title) in std::iter::once((None, "all orders".to_string())).chain(
+            orders
+                .iter()
+                .enumerate()
+                .map(|(i, o)| (Some(i), format!("order {o}"))),
+        ) {
+            println!("insertion loss in rpm bands, {title} (dB):");
+            let mut header = format!("{:<38}", "scene");
+            for (lo, hi) in &bands {
+                header.push_str(&format!(" {:>10}", format!("{lo:.0}-{hi:.0}")));
+            }
+            println!("{header}");
+            for s in scored {
+                let mut row = format!("{:<38}", label(&s.analysis));
+                match k {
+                    None => s
+                        .rpm_band_insertion_loss_db
+                        .iter()
+                        .for_each(|v| row.push_str(&format!(" {v:>10.2}"))),
+                    Some(i) => s
+                        .rpm_band_order_insertion_loss_db
+                        .iter()
+                        .for_each(|v| row.push_str(&format!(" {:>10.2}", v[i]))),
+                }
+                println!("{row}");
+            }
+        }
+    }
+    if scored
+        .iter()
+        .any(|s| s.analysis.steady && !s.analysis.octave_bands.is_empty())
+    {
+        println!("insertion loss in octave bands (dB):");
+        let mut header = format!("{:<38}", "scene");
+        for b in &scored[0].analysis.octave_bands {
+            header.push_str(&format!(" {:>8}", format!("{} Hz", b.center_hz)));
+        }
+        println!("{header}");
+        for s in scored {
+            let mut row = format!("{:<38}", label(&s.analysis));
+            for v in &s.octave_insertion_loss_db {
+                row.push_str(&format!(" {v:>8.2}"));
+            }
+            println!("{row}");
+        }
+    }
+}
+
+/// Arguments of `mountsim check`.
+#[derive(Debug, Args)]
+pub struct CheckArgs {
+    /// The scene file.
+    pub scene: PathBuf,
+    /// The baseline file.
+    #[arg(long, value_name = "FILE")]
+    pub baseline: PathBuf,
+    /// Relative tolerance (default: the baseline's).
+    #[arg(long, value_name = "R")]
+    pub rtol: Option<f64>,
+    /// Rewrite the baseline from this run (with the version and the date).
+    #[arg(long)]
+    pub update: bool,
+    /// With --update: use the scene's shortened test duration.
+    #[arg(long)]
+    pub test_duration: bool,
+    /// Print the rows as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `mountsim check`; exit code 1 on a regression.
+pub fn run_check(args: &CheckArgs) -> Result<ExitCode> {
+    if let Some(r) = args.rtol {
+        if !(r.is_finite() && r >= 0.0) {
+            return Err(Error::argument(
+                "--rtol",
+                format!("must be finite and not negative (got {r})"),
+            ));
+        }
+    }
+    if args.update {
+        let file = OutputFile::prepare(&args.baseline, true)?;
+        let run = run_scene(&args.scene, args.test_duration)?;
+        let analysis = analyse(&run, 500.0);
+        let baseline =
+            Baseline {
+                scene: crate::study::scene_file_name_of(&args.scene),
+                produced_by: format!(
+                "mountsim check {} --baseline {} --update{} (the time-domain run's own metrics)",
+                args.scene.display(),
+                args.baseline.display(),
+                if args.test_duration { " --test-duration" } else { "" }
+            ),
+                mountsim_version: env!("CARGO_PKG_VERSION").to_string(),
+                created_utc: humantime::format_rfc3339_seconds(std::time::SystemTime::now())
+                    .to_string(),
+                duration_s: run.model.time.duration_s,
+                metrics_from_s: run.model.time.metrics_from_s,
+                rtol: args.rtol.unwrap_or(1e-6),
+                metrics: crate::study::metrics_of(&analysis),
+            };
+        let text = serde_json::to_string_pretty(&baseline).map_err(|e| Error::Write {
+            path: args.baseline.clone(),
+            reason: e.to_string(),
+        })?;
+        std::fs::write(file.partial_path(), text + "\n").map_err(|e| Error::Write {
+            path: args.baseline.clone(),
+            reason: e.to_string(),
+        })?;
+        let path = file.commit()?;
+        eprintln!(
+            "wrote {} ({} metrics)",
+            path.display(),
+            baseline.metrics.len()
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
+    let baseline: Baseline = read_json(&args.baseline)?;
+    let name = crate::study::scene_file_name_of(&args.scene);
+    if baseline.scene != name {
+        return Err(Error::field(
+            &args.baseline,
+            "scene",
+            format!(
+                "this baseline is for the scene \"{}\", not \"{name}\"",
+                baseline.scene
+            ),
+        ));
+    }
+    let (model, _) = crate::load_scene(&args.scene)?;
+    // Reproduce the baseline's run: its duration and window.
+    let model = model.with_duration(baseline.duration_s, baseline.metrics_from_s);
+    let run = crate::study::run_model(&args.scene, model)?;
+    let analysis = analyse(&run, 500.0);
+    let rtol = args.rtol.unwrap_or(baseline.rtol);
+    let rows = check(&baseline, &args.baseline, &args.scene, &analysis, rtol)?;
+    let failed = rows.iter().filter(|r| !r.pass).count();
+    if args.json {
+        let text = serde_json::to_string_pretty(
+            &serde_json::json!({ "rtol": rtol, "failed": failed, "rows": rows }),
+        )
+        .map_err(|e| Error::Write {
+            path: "<stdout>".into(),
+            reason: e.to_string(),
+        })?;
+        println!("{text}");
+    } else {
+        println!(
+            "{:<44} {:>16} {:>16} {:>10}  result",
+            "metric", "baseline", "this run", "rel. diff"
+        );
+        for r in &rows {
+            println!(
+                "{:<44} {:>16.9e} {:>16.9e} {:>10.2e}  {}",
+                r.metric,
+                r.baseline,
+                r.value,
+                r.relative,
+                if r.pass { "pass" } else { "FAIL" }
+            );
+        }
+        println!(
+            "{}: {} of {} metrics within rtol {rtol:e}",
+            args.scene.display(),
+            rows.len() - failed,
+            rows.len()
+        );
+    }
+    Ok(if failed == 0 {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
+}

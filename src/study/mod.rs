@@ -1,0 +1,11 @@
+//! Studies over scenes: running several in parallel and comparing what reaches the
+//! receiver (insertion loss overall, per order, per octave band and per rpm band), and
+//! checking a scene's metrics against a stored baseline.
+
+mod baseline;
+mod compare;
+
+pub use baseline::{check, metrics_of, scene_file_name as scene_file_name_of, Baseline, CheckRow};
+pub use compare::{
+    analyse, run_model, run_scene, ComparisonFile, OrderResult, SceneAnalysis, SceneRun,
+};

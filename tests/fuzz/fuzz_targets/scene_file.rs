@@ -1,0 +1,17 @@
+//! A scene file (JSON) through the checked model and the linear model; mount files are
+//! resolved relative to scenes/, so the target runs from the repository root.
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+
+fuzz_target!(
+    init: {
+        // Scenes name their mount files relative to scenes/, and libFuzzer's corpus and
+        // artifact paths are relative to where cargo fuzz was started: run from the
+        // repository root (`cargo fuzz run TARGET --fuzz-dir tests/fuzz`).
+        if !std::path::Path::new("scenes/mounts").is_dir() {
+            eprintln!("warning: no scenes/mounts here: run from the repository root");
+        }
+    },
+    |data: &[u8]| mountsim::fuzz_entry::scene_file(data)
+);
