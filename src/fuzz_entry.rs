@@ -16,7 +16,7 @@ use std::hint::black_box;
 use std::path::{Component, Path};
 use std::str::FromStr;
 
-use crate::cli::{parse_rpm_range, DampingArg, EndArg};
+use crate::cli::{parse_rpm_range, DampingArg, EndArg, RerunTarget};
 use crate::linear::LinearModel;
 use crate::model::Model;
 use crate::mount::{LumpedChain, LumpingRule, Mount, MountLumping, SegmentLumping};
@@ -220,10 +220,7 @@ pub fn scene_file(bytes: &[u8]) {
 }
 
 /// Feeds `bytes`, as text, to every free-text argument parser of the command line:
-/// `--rpm-range`, `--damping` and `--end`. Never panics.
-///
-/// The `--rerun` target parser (`RerunTarget::parse` in `src/cli/run.rs`) is not reachable
-/// from outside the `cli` module, so it is not fuzzed here.
+/// `--rpm-range`, `--damping`, `--end` and `--rerun`. Never panics.
 pub fn cli_free_text(bytes: &[u8]) {
     let Ok(text) = std::str::from_utf8(bytes) else {
         return;
@@ -250,6 +247,14 @@ pub fn cli_free_text(bytes: &[u8]) {
         }
         Err(e) => {
             black_box(e);
+        }
+    }
+    match RerunTarget::parse(text) {
+        Ok(target) => {
+            black_box(target);
+        }
+        Err(e) => {
+            black_box(e.to_string());
         }
     }
 }

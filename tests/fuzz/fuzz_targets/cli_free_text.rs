@@ -1,4 +1,5 @@
-//! Free text through the command line's argument parsers (--rpm-range, --damping, --end).
+//! Free text through the command line's argument parsers (--rpm-range, --damping, --end,
+//! --rerun).
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
