@@ -44,6 +44,9 @@ pub enum Error {
         /// Why.
         reason: String,
     },
+    /// Standard output could not be written (for example, the reader of a pipe has gone).
+    #[error("cannot write to standard output: {0}")]
+    Stdout(#[source] std::io::Error),
     /// A command-line argument is invalid.
     #[error("{argument}: {reason}")]
     Argument {
@@ -71,6 +74,36 @@ pub enum Error {
 }
 
 impl Error {
+    /// The error of a file read for another file's field (a mount file named by a scene, a
+    /// scene named by a comparison): the error keeps naming the file it is about and gains
+    /// `; read as FIELD of CONTAINER` at the end of its reason.
+    pub fn read_as(self, field: &str, container: &std::path::Path) -> Error {
+        let context = format!("; read as {field} of {}", container.display());
+        match self {
+            Error::Field {
+                path,
+                field,
+                reason,
+            } => Error::Field {
+                path,
+                field,
+                reason: format!("{reason}{context}"),
+            },
+            Error::Syntax {
+                path,
+                line,
+                column,
+                reason,
+            } => Error::Syntax {
+                path,
+                line,
+                column,
+                reason: format!("{reason}{context}"),
+            },
+            other => other,
+        }
+    }
+
     /// A field error in `path`.
     pub fn field(
         path: impl Into<PathBuf>,

@@ -216,7 +216,7 @@ pub fn scene_file(bytes: &[u8]) {
             black_box(e.to_string());
         }
     }
-    black_box(linear.stable_steps());
+    let _ = black_box(linear.stable_steps().map_err(|e| e.to_string()));
 }
 
 /// Feeds `bytes`, as text, to every free-text argument parser of the command line:

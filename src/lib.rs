@@ -12,6 +12,8 @@
 //! [`scene`] reads files into checked types; [`cli`] and [`plot`] sit on top.
 
 pub mod cli;
+pub mod design;
+pub mod disorder;
 pub mod error;
 pub mod fuzz_entry;
 pub mod linear;
@@ -41,14 +43,20 @@ pub fn load_scene(path: &Path) -> Result<(model::Model, String)> {
     let file: scene::SceneFile = scene::parse_json(path, &text)?;
     let model = model::Model::from_scene(&file, path)?;
     let linear = linear::LinearModel::assemble(&model);
-    let (body_dt, chain_dt) = linear.stable_steps();
+    if linear.static_equilibrium().is_err() {
+        return Err(free_motion_error(path, &linear));
+    }
+    let (body_dt, chain_dt) = linear
+        .stable_steps()
+        .map_err(|e| Error::field(path, "time.dt_s", e.to_string()))?;
     if model.time.dt_s > body_dt {
         return Err(Error::field(
             path,
             "time.dt_s",
             format!(
-                "{} s is above the stable step of the bodies on their mounts, {:.4e} s",
-                model.time.dt_s, body_dt
+                "{} s is above the stable step of the bodies on their mounts, {} s",
+                model.time.dt_s,
+                format_rounded_down(body_dt)
             ),
         ));
     }
@@ -58,11 +66,65 @@ pub fn load_scene(path: &Path) -> Result<(model::Model, String)> {
             path,
             "time.chain_substep_max_s",
             format!(
-                "the chain step {h:.4e} s is above the stable step of the stiffest mount chain, {chain_dt:.4e} s"
+                "the chain step {h:.4e} s is above the stable step of the stiffest mount chain, {} s",
+                format_rounded_down(chain_dt)
             ),
         ));
     }
     Ok((model, text))
+}
+
+/// A step limit to five significant digits, rounded down so that the value quoted is itself
+/// stable.
+fn format_rounded_down(step_s: f64) -> String {
+    if !(step_s.is_finite() && step_s > 0.0) {
+        return format!("{step_s:.4e}");
+    }
+    let scale = 10f64.powf(step_s.log10().floor() - 4.0);
+    format!("{:.4e}", (step_s / scale).floor() * scale)
+}
+
+/// The error for a model without static equilibrium: it names the body whose rigid motion
+/// is free (from the softest mode's shape) and the field that would hold it.
+fn free_motion_error(path: &Path, linear: &linear::LinearModel) -> Error {
+    const MOTIONS: [&str; 6] = [
+        "translation along x",
+        "translation along y",
+        "translation along z",
+        "rotation about x",
+        "rotation about y",
+        "rotation about z",
+    ];
+    let modes = linear.modes();
+    let Some((_, _, shape)) = modes.first() else {
+        return Error::field(
+            path,
+            "mounts",
+            "the engine and receiver have no static equilibrium",
+        );
+    };
+    let weight = |i: usize| shape[i] * shape[i] * linear.mass[(i, i)];
+    let dominant = (0..linear.dofs.bodies())
+        .max_by(|&a, &b| weight(a).total_cmp(&weight(b)))
+        .unwrap_or(0);
+    let motion = MOTIONS[dominant % 6];
+    if dominant >= 6 {
+        Error::field(
+            path,
+            "receiver.body.ground",
+            format!(
+                "the receiver has no static equilibrium: its {motion} is free; add ground springs that hold it"
+            ),
+        )
+    } else {
+        Error::field(
+            path,
+            "mounts",
+            format!(
+                "the engine has no static equilibrium: its {motion} is free; add mounts or lateral stiffness that hold it"
+            ),
+        )
+    }
 }
 
 /// The types most programs need.

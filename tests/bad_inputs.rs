@@ -8,14 +8,27 @@ use std::process::Command;
 /// The issue asks for at least this many distinct broken files.
 const AT_LEAST: usize = 25;
 
+/// The command line for a bad input: its arguments, with `FILE` where the file goes.
 fn command_for(name: &str) -> Option<Vec<&'static str>> {
-    if name.starts_with("mount-") {
-        Some(vec!["bands"])
+    let args: &[&str] = if name.starts_with("mount-") {
+        &["bands", "FILE"]
     } else if name.starts_with("scene-") {
-        Some(vec!["run", "--quiet"])
+        &["run", "--quiet", "FILE"]
+    } else if name.starts_with("baseline-") {
+        &[
+            "check",
+            "--baseline",
+            "FILE",
+            "../../scenes/standard-plain-3000rpm.json",
+        ]
+    } else if name.starts_with("compare-") {
+        &["compare", "--test-duration", "FILE"]
+    } else if name.starts_with("design-") {
+        &["design", "FILE"]
     } else {
-        None
-    }
+        return None;
+    };
+    Some(args.to_vec())
 }
 
 fn files_with_extension(dir: &Path, extension: &str) -> Vec<std::path::PathBuf> {
@@ -48,8 +61,10 @@ fn every_bad_input_gets_its_message() {
             "{name}: the expected message names no file: {expected}"
         );
         let out = Command::new(env!("CARGO_BIN_EXE_mountsim"))
-            .args(&args)
-            .arg(&name)
+            .args(
+                args.iter()
+                    .map(|a| if *a == "FILE" { name.as_str() } else { a }),
+            )
             .current_dir(&dir)
             .output()
             .expect("the binary runs");

@@ -147,3 +147,34 @@ fn bad_arguments_are_named() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("must be positive and finite (got -1)"));
 }
+
+/// A reader that goes away (`mountsim frf ... | head -1`) stops the binary quietly: exit 0,
+/// no panic on stderr. The CSV of 100,000 points is far more than a pipe buffers, so the
+/// binary is still writing when the pipe closes.
+#[test]
+fn a_closed_pipe_stops_the_output_quietly() {
+    use std::io::Read;
+    use std::process::Stdio;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_mountsim"))
+        .args([
+            "frf",
+            "scenes/mounts/fig10-material.json",
+            "--csv",
+            "--points",
+            "100000",
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary starts");
+    let mut stdout = child.stdout.take().expect("a pipe");
+    let mut first = [0u8; 64];
+    stdout.read_exact(&mut first).expect("the header arrives");
+    drop(stdout);
+    let out = child.wait_with_output().expect("the binary ends");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(out.status.success(), "{:?}: {stderr}", out.status);
+    assert!(first.starts_with(b"frequency_hz,"));
+}

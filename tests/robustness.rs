@@ -111,6 +111,48 @@ fn an_empty_rotor_list_with_speed_warns_once_and_in_the_summary() {
     assert!(summary["transmitted_rms_m_s2"].as_f64().expect("rms") < 1e-9);
 }
 
+/// The checked step limit is sharp with heavy dashpots, where the undamped `omega h < 2`
+/// would pass steps that diverge. With `damping_reference_hz` 50 the chains' fastest modes
+/// are overdamped, and the explicit limit is `omega h <= 2 (sqrt(1 + zeta^2) - zeta)`
+/// (Belytschko, Liu and Moran, *Nonlinear Finite Elements*, the central-difference bound
+/// with viscous damping). The independent answer is the integration itself: at 0.9 of the
+/// limit 20,000 steps stay bounded, at 1.1 of it the run stops as unstable.
+#[test]
+fn the_stable_step_with_heavy_dashpots_is_sharp() {
+    let mut scene = standard_scene();
+    for m in scene["mounts"].as_array_mut().expect("mounts") {
+        m["damping_reference_hz"] = Value::from(50.0);
+    }
+    let file: SceneFile = serde_json::from_value(scene).expect("a scene");
+    let base = Model::from_scene(&file, Path::new("heavy-damping.json")).expect("a model");
+    let linear = LinearModel::assemble(&base);
+    let (body_dt, chain_dt) = linear.stable_steps().expect("step limits");
+    assert!(chain_dt < body_dt, "{chain_dt} {body_dt}");
+    // The undamped bound alone would allow a step several times longer.
+    let undamped = {
+        let mut m = base.clone();
+        for mount in &mut m.mounts {
+            mount.dashpots_n_s_m.iter_mut().for_each(|c| *c = 0.0);
+        }
+        LinearModel::assemble(&m).stable_steps().expect("limits").1
+    };
+    assert!(undamped > 3.0 * chain_dt, "{undamped} {chain_dt}");
+    let run = |factor: f64| {
+        let mut model = base.clone();
+        model.time.dt_s = factor * chain_dt;
+        model.time.chain_substeps = 1;
+        let mut sim = mountsim::sim::Simulation::new(&model).expect("held");
+        for _ in 0..20_000 {
+            sim.step()?;
+        }
+        Ok::<_, mountsim::Error>(sim.state_vector(&linear))
+    };
+    let q = run(0.9).expect("stable below the limit");
+    assert!(q.iter().all(|x| x.is_finite() && x.abs() < 1.0), "{q}");
+    let error = run(1.1).expect_err("unstable above the limit").to_string();
+    assert!(error.contains("unstable at t = "), "{error}");
+}
+
 /// A legal scene that cannot be held: a shaker of 10 MN on the engine throws it through its
 /// mounts within milliseconds. The run stops with an error naming the time, the chain node
 /// and the quantity; the recording stays valid, says the run failed, and holds only finite
@@ -624,7 +666,7 @@ proptest! {
                 Ok(model) => {
                     let linear = LinearModel::assemble(&model);
                     let _ = linear.static_equilibrium();
-                    let _ = linear.stable_steps();
+                    let _ = linear.stable_steps().map_err(|e| e.to_string());
                 }
             },
         }

@@ -93,13 +93,13 @@ fn bad_inputs_of_studies_are_named() {
     let cmp = dir.path().join("cmp.json");
     std::fs::write(
         &cmp,
-        r#"{"reference": "../no-such-scene.json", "scenes": []}"#,
+        r#"{"reference": "../no-such-scene.json", "scenes": ["../no-such-scene.json"]}"#,
     )
     .expect("write");
     let cases: Vec<(Vec<String>, String)> = vec![
         (
             vec!["check".into(), "scenes/no-such.json".into(), "--baseline".into(), "tests/baselines/standard-plain-3000rpm.json".into()],
-            "tests/baselines/standard-plain-3000rpm.json: scene: this baseline is for the scene \"standard-plain-3000rpm.json\", not \"no-such.json\"".into(),
+            "scenes/no-such.json: cannot read: No such file or directory (os error 2)".into(),
         ),
         (
             vec!["check".into(), "scenes/standard-periodic-3000rpm.json".into(), "--baseline".into(), "tests/baselines/standard-plain-3000rpm.json".into()],

@@ -7,7 +7,7 @@ use clap::Args;
 use serde::Serialize;
 
 use super::args::{check_lumped, DampingArg, FrequencyArgs, OutputArgs};
-use super::output::OutputFile;
+use super::output::{outln, OutputFile};
 use crate::error::Result;
 use crate::mount::{LumpedChain, LumpingRule, Mount, MountLumping, SegmentLumping};
 use crate::plot::{self, BandSeries};
@@ -159,14 +159,14 @@ pub fn run(args: &BandsArgs) -> Result<()> {
     }
 
     if args.output.json {
-        println!(
+        outln!(
             "{}",
             serde_json::to_string_pretty(&report).map_err(json_error)?
         );
     } else if args.output.csv {
-        print_csv(&report);
+        print_csv(&report)?;
     } else {
-        print_table(&mount, &report);
+        print_table(&mount, &report)?;
     }
     Ok(())
 }
@@ -257,14 +257,16 @@ pub fn describe_mount(mount: &Mount) -> String {
     )
 }
 
-fn print_bands(title: &str, bands: &[BandReport]) {
-    println!("{title}");
+fn print_bands(title: &str, bands: &[BandReport]) -> Result<()> {
+    outln!("{title}");
     if bands.is_empty() {
-        println!("  none in the range");
+        outln!("  none in the range");
     } else {
-        println!(
+        outln!(
             "  {:>14} {:>14} {:>14}",
-            "lower Hz", "upper Hz", "max alpha Np"
+            "lower Hz",
+            "upper Hz",
+            "max alpha Np"
         );
         for b in bands {
             let lower = if b.lower_open {
@@ -277,18 +279,19 @@ fn print_bands(title: &str, bands: &[BandReport]) {
             } else {
                 format!("{:.6}", b.upper_hz)
             };
-            println!("  {lower:>14} {upper:>14} {:>14.6}", b.max_alpha);
+            outln!("  {lower:>14} {upper:>14} {:>14.6}", b.max_alpha);
         }
     }
+    Ok(())
 }
 
-fn print_table(mount: &Mount, report: &BandsReport) {
-    println!("{}", describe_mount(mount));
-    println!("damping: {}", report.damping);
+fn print_table(mount: &Mount, report: &BandsReport) -> Result<()> {
+    outln!("{}", describe_mount(mount));
+    outln!("damping: {}", report.damping);
     print_bands(
         "stop bands of the continuum cell (undamped edges):",
         &report.stop_bands,
-    );
+    )?;
     if let Some(l) = &report.lumped {
         print_bands(
             &format!(
@@ -297,49 +300,65 @@ fn print_table(mount: &Mount, report: &BandsReport) {
                 l.element_counts.join(", ")
             ),
             &l.stop_bands,
-        );
+        )?;
     }
     match &report.lumped {
         Some(l) => {
-            println!(
+            outln!(
                 "{:>12} {:>12} {:>10} {:>12} {:>10}",
-                "f Hz", "alpha Np", "beta rad", "lumped alpha", "lumped beta"
+                "f Hz",
+                "alpha Np",
+                "beta rad",
+                "lumped alpha",
+                "lumped beta"
             );
             for (p, q) in report.points.iter().zip(&l.points) {
-                println!(
+                outln!(
                     "{:>12.3} {:>12.6} {:>10.6} {:>12.6} {:>10.6}",
-                    p.frequency_hz, p.alpha, p.beta, q.alpha, q.beta
+                    p.frequency_hz,
+                    p.alpha,
+                    p.beta,
+                    q.alpha,
+                    q.beta
                 );
             }
         }
         None => {
-            println!("{:>12} {:>12} {:>10}", "f Hz", "alpha Np", "beta rad");
+            outln!("{:>12} {:>12} {:>10}", "f Hz", "alpha Np", "beta rad");
             for p in &report.points {
-                println!(
+                outln!(
                     "{:>12.3} {:>12.6} {:>10.6}",
-                    p.frequency_hz, p.alpha, p.beta
+                    p.frequency_hz,
+                    p.alpha,
+                    p.beta
                 );
             }
         }
     }
+    Ok(())
 }
 
-fn print_csv(report: &BandsReport) {
+fn print_csv(report: &BandsReport) -> Result<()> {
     match &report.lumped {
         Some(l) => {
-            println!("frequency_hz,alpha,beta,lumped_alpha,lumped_beta");
+            outln!("frequency_hz,alpha,beta,lumped_alpha,lumped_beta");
             for (p, q) in report.points.iter().zip(&l.points) {
-                println!(
+                outln!(
                     "{},{},{},{},{}",
-                    p.frequency_hz, p.alpha, p.beta, q.alpha, q.beta
+                    p.frequency_hz,
+                    p.alpha,
+                    p.beta,
+                    q.alpha,
+                    q.beta
                 );
             }
         }
         None => {
-            println!("frequency_hz,alpha,beta");
+            outln!("frequency_hz,alpha,beta");
             for p in &report.points {
-                println!("{},{},{}", p.frequency_hz, p.alpha, p.beta);
+                outln!("{},{},{}", p.frequency_hz, p.alpha, p.beta);
             }
         }
     }
+    Ok(())
 }

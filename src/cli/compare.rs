@@ -7,11 +7,14 @@ use clap::Args;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::output::OutputFile;
+use super::output::{outln, OutputFile};
 use crate::error::{Error, Result};
 use crate::plot::{self, FrfSeries};
 use crate::scene::read_json;
-use crate::study::{analyse, check, run_scene, Baseline, ComparisonFile, SceneAnalysis};
+use crate::study::{
+    analyse, check, check_applies, read_baseline, run_model, run_scene, Baseline, ComparisonFile,
+    SceneAnalysis,
+};
 
 /// Arguments of `mountsim compare`.
 #[derive(Debug, Args)]
@@ -64,30 +67,41 @@ fn resolve(base: &Path, file: &str) -> PathBuf {
     }
 }
 
-/// Runs `mountsim compare`.
-pub fn run_compare(args: &CompareArgs) -> Result<()> {
-    let (reference, mut scenes, width) = if args.files.len() == 1 && args.reference.is_none() {
+/// One scene of a comparison: its file, and where it was named (a comparison file's field,
+/// for errors).
+struct Entry {
+    path: PathBuf,
+    named_as: Option<(String, PathBuf)>,
+}
+
+impl Entry {
+    fn context(&self, e: Error) -> Error {
+        match &self.named_as {
+            Some((field, file)) => e.read_as(field, file),
+            None => e,
+        }
+    }
+
+    /// The error for this entry's own field in the comparison, or for the argument.
+    fn refuse(&self, reason: String) -> Error {
+        match &self.named_as {
+            Some((field, file)) => Error::field(file, field.clone(), reason),
+            None => Error::argument(self.path.display().to_string(), reason),
+        }
+    }
+}
+
+/// The scenes of a comparison (the reference first) and the rpm band width.
+fn comparison_entries(args: &CompareArgs) -> Result<(Vec<Entry>, f64)> {
+    if args.files.len() == 1 && args.reference.is_none() {
         let path = &args.files[0];
         let file: ComparisonFile = read_json(path)?;
-        let reference = resolve(path, &file.reference);
-        let scenes: Vec<PathBuf> = file.scenes.iter().map(|s| resolve(path, s)).collect();
-        for (i, s) in scenes
-            .iter()
-            .enumerate()
-            .chain(std::iter::once((usize::MAX, &reference)))
-        {
-            if !s.is_file() {
-                let field = if i == usize::MAX {
-                    "reference".to_string()
-                } else {
-                    format!("scenes[{i}]")
-                };
-                return Err(Error::field(
-                    path,
-                    field,
-                    format!("no scene file at {}", s.display()),
-                ));
-            }
+        if file.scenes.is_empty() {
+            return Err(Error::field(
+                path,
+                "scenes",
+                "lists no scene to compare with the reference",
+            ));
         }
         if !(file.rpm_band_width.is_finite() && file.rpm_band_width > 0.0) {
             return Err(Error::field(
@@ -96,7 +110,25 @@ pub fn run_compare(args: &CompareArgs) -> Result<()> {
                 "must be positive and finite",
             ));
         }
-        (reference, scenes, file.rpm_band_width)
+        let named = |field: String, scene: &str| Entry {
+            path: resolve(path, scene),
+            named_as: Some((field, path.clone())),
+        };
+        let reference = named("reference".into(), &file.reference);
+        let mut entries = vec![];
+        for (i, s) in file.scenes.iter().enumerate() {
+            let e = named(format!("scenes[{i}]"), s);
+            if e.path != reference.path {
+                entries.push(e);
+            }
+        }
+        entries.insert(0, reference);
+        for e in &entries {
+            if !e.path.is_file() {
+                return Err(e.refuse(format!("no scene file at {}", e.path.display())));
+            }
+        }
+        Ok((entries, file.rpm_band_width))
     } else {
         let reference = args.reference.clone().ok_or_else(|| {
             Error::argument(
@@ -104,23 +136,74 @@ pub fn run_compare(args: &CompareArgs) -> Result<()> {
                 "give the reference scene when comparing scene files",
             )
         })?;
-        (reference, args.files.clone(), 500.0)
-    };
+        let mut entries = vec![Entry {
+            path: reference.clone(),
+            named_as: None,
+        }];
+        entries.extend(
+            args.files
+                .iter()
+                .filter(|p| **p != reference)
+                .map(|p| Entry {
+                    path: p.clone(),
+                    named_as: None,
+                }),
+        );
+        Ok((entries, 500.0))
+    }
+}
+
+/// Runs `mountsim compare`.
+pub fn run_compare(args: &CompareArgs) -> Result<()> {
+    let (entries, width) = comparison_entries(args)?;
     let width = args.rpm_band_width.unwrap_or(width);
-    if !scenes.contains(&reference) {
-        scenes.insert(0, reference.clone());
+    if !(width.is_finite() && width > 0.0) {
+        return Err(Error::argument(
+            "--rpm-band-width",
+            format!("must be positive and finite (got {width})"),
+        ));
+    }
+    // Every scene is read and checked before any runs, and each must be comparable with the
+    // reference: the same kind of speed (steady or run-up) and the same orders.
+    let mut models = Vec::with_capacity(entries.len());
+    for e in &entries {
+        let (model, _) = crate::load_scene(&e.path).map_err(|err| e.context(err))?;
+        models.push(crate::study::with_test_window(model, args.test_duration));
+    }
+    let reference = entries[0].path.clone();
+    let reference_model = &models[0];
+    let kind = |steady: bool| if steady { "steady" } else { "a run-up" };
+    for (e, m) in entries.iter().zip(&models).skip(1) {
+        let (steady, reference_steady) =
+            (m.speed.is_constant(), reference_model.speed.is_constant());
+        if steady != reference_steady {
+            return Err(e.refuse(format!(
+                "{} is {} and the reference is {}: compare steady scenes with steady ones and run-ups with run-ups",
+                e.path.display(),
+                kind(steady),
+                kind(reference_steady)
+            )));
+        }
+        if m.orders() != reference_model.orders() {
+            return Err(e.refuse(format!(
+                "{} has the orders {:?} and the reference {:?}: the insertion loss per order needs the same orders",
+                e.path.display(),
+                m.orders(),
+                reference_model.orders()
+            )));
+        }
     }
     let plot_file = match &args.plot {
         Some(p) => Some(OutputFile::prepare(p, args.force)?),
         None => None,
     };
-    let runs: Vec<Result<SceneAnalysis>> = scenes
+    let runs: Vec<Result<SceneAnalysis>> = entries
         .par_iter()
-        .map(|p| run_scene(p, args.test_duration).map(|r| analyse(&r, width)))
+        .zip(models)
+        .map(|(e, model)| run_model(&e.path, model).map(|r| analyse(&r, width)))
         .collect();
     let analyses = runs.into_iter().collect::<Result<Vec<_>>>()?;
-    let reference_index = scenes.iter().position(|s| *s == reference).unwrap_or(0);
-    let r = analyses[reference_index].clone();
+    let r = analyses[0].clone();
     let scored: Vec<Scored> = analyses
         .into_iter()
         .map(|a| {
@@ -227,10 +310,10 @@ pub fn run_compare(args: &CompareArgs) -> Result<()> {
             path: "<stdout>".into(),
             reason: e.to_string(),
         })?;
-        println!("{text}");
+        outln!("{text}");
         return Ok(());
     }
-    print_tables(&reference, &scored);
+    print_tables(&reference, &scored)?;
     Ok(())
 }
 
@@ -241,8 +324,8 @@ fn label(a: &SceneAnalysis) -> String {
         .unwrap_or_else(|| a.scene.clone())
 }
 
-fn print_tables(reference: &Path, scored: &[Scored]) {
-    println!("reference: {}", reference.display());
+fn print_tables(reference: &Path, scored: &[Scored]) -> Result<()> {
+    outln!("reference: {}", reference.display());
     let orders: Vec<f64> = scored
         .first()
         .map(|s| s.analysis.orders.iter().map(|o| o.order).collect())
@@ -254,7 +337,7 @@ fn print_tables(reference: &Path, scored: &[Scored]) {
     for o in &orders {
         header.push_str(&format!(" {:>11}", format!("order {o} IL")));
     }
-    println!("{header}");
+    outln!("{header}");
     for s in scored {
         let mut row = format!(
             "{:<38} {:<22} {:>5} {:>12.4e} {:>8.2}",
@@ -267,7 +350,7 @@ fn print_tables(reference: &Path, scored: &[Scored]) {
         for il in &s.order_insertion_loss_db {
             row.push_str(&format!(" {il:>11.2}"));
         }
-        println!("{row}");
+        outln!("{row}");
     }
     if scored.iter().any(|s| !s.analysis.rpm_bands.is_empty()) {
         let bands: Vec<(f64, f64)> = scored[0]
@@ -282,12 +365,12 @@ fn print_tables(reference: &Path, scored: &[Scored]) {
                 .enumerate()
                 .map(|(i, o)| (Some(i), format!("order {o}"))),
         ) {
-            println!("insertion loss in rpm bands, {title} (dB):");
+            outln!("insertion loss in rpm bands, {title} (dB):");
             let mut header = format!("{:<38}", "scene");
             for (lo, hi) in &bands {
                 header.push_str(&format!(" {:>10}", format!("{lo:.0}-{hi:.0}")));
             }
-            println!("{header}");
+            outln!("{header}");
             for s in scored {
                 let mut row = format!("{:<38}", label(&s.analysis));
                 match k {
@@ -300,7 +383,7 @@ fn print_tables(reference: &Path, scored: &[Scored]) {
                         .iter()
                         .for_each(|v| row.push_str(&format!(" {:>10.2}", v[i]))),
                 }
-                println!("{row}");
+                outln!("{row}");
             }
         }
     }
@@ -308,20 +391,21 @@ fn print_tables(reference: &Path, scored: &[Scored]) {
         .iter()
         .any(|s| s.analysis.steady && !s.analysis.octave_bands.is_empty())
     {
-        println!("insertion loss in octave bands (dB):");
+        outln!("insertion loss in octave bands (dB):");
         let mut header = format!("{:<38}", "scene");
         for b in &scored[0].analysis.octave_bands {
             header.push_str(&format!(" {:>8}", format!("{} Hz", b.center_hz)));
         }
-        println!("{header}");
+        outln!("{header}");
         for s in scored {
             let mut row = format!("{:<38}", label(&s.analysis));
             for v in &s.octave_insertion_loss_db {
                 row.push_str(&format!(" {v:>8.2}"));
             }
-            println!("{row}");
+            outln!("{row}");
         }
     }
+    Ok(())
 }
 
 /// Arguments of `mountsim check`.
@@ -393,19 +477,9 @@ pub fn run_check(args: &CheckArgs) -> Result<ExitCode> {
         );
         return Ok(ExitCode::SUCCESS);
     }
-    let baseline: Baseline = read_json(&args.baseline)?;
-    let name = crate::study::scene_file_name_of(&args.scene);
-    if baseline.scene != name {
-        return Err(Error::field(
-            &args.baseline,
-            "scene",
-            format!(
-                "this baseline is for the scene \"{}\", not \"{name}\"",
-                baseline.scene
-            ),
-        ));
-    }
+    let baseline = read_baseline(&args.baseline)?;
     let (model, _) = crate::load_scene(&args.scene)?;
+    check_applies(&baseline, &args.baseline, &args.scene, &model)?;
     // Reproduce the baseline's run: its duration and window.
     let model = model.with_duration(baseline.duration_s, baseline.metrics_from_s);
     let run = crate::study::run_model(&args.scene, model)?;
@@ -421,14 +495,17 @@ pub fn run_check(args: &CheckArgs) -> Result<ExitCode> {
             path: "<stdout>".into(),
             reason: e.to_string(),
         })?;
-        println!("{text}");
+        outln!("{text}");
     } else {
-        println!(
+        outln!(
             "{:<44} {:>16} {:>16} {:>10}  result",
-            "metric", "baseline", "this run", "rel. diff"
+            "metric",
+            "baseline",
+            "this run",
+            "rel. diff"
         );
         for r in &rows {
-            println!(
+            outln!(
                 "{:<44} {:>16.9e} {:>16.9e} {:>10.2e}  {}",
                 r.metric,
                 r.baseline,
@@ -437,7 +514,7 @@ pub fn run_check(args: &CheckArgs) -> Result<ExitCode> {
                 if r.pass { "pass" } else { "FAIL" }
             );
         }
-        println!(
+        outln!(
             "{}: {} of {} metrics within rtol {rtol:e}",
             args.scene.display(),
             rows.len() - failed,

@@ -8,7 +8,7 @@ use serde::Serialize;
 
 use super::args::{check_lumped, DampingArg, EndArg, FrequencyArgs, OutputArgs};
 use super::bands::describe_mount;
-use super::output::OutputFile;
+use super::output::{outln, OutputFile};
 use crate::error::{Error, Result};
 use crate::mount::{LumpedChain, LumpingRule, MountLumping, SegmentLumping};
 use crate::plot::{self, FrfSeries};
@@ -140,7 +140,7 @@ pub fn run(args: &FrfArgs) -> Result<()> {
                 .map_err(|e| Error::argument("--cells", e.reason))?;
         }
         if !args.output.json && !args.output.csv {
-            println!("{}", describe_mount(&mount));
+            outln!("{}", describe_mount(&mount));
         }
         curves.push(FrfCurve {
             label: format!("{} ({} cells)", mount.name(), mount.cells()),
@@ -205,14 +205,14 @@ pub fn run(args: &FrfArgs) -> Result<()> {
             path: "<stdout>".into(),
             reason: e.to_string(),
         })?;
-        println!("{text}");
+        outln!("{text}");
     } else {
-        print_rows(&report, args.output.csv);
+        print_rows(&report, args.output.csv)?;
     }
     Ok(())
 }
 
-fn print_rows(report: &FrfReport, csv: bool) {
+fn print_rows(report: &FrfReport, csv: bool) -> Result<()> {
     if csv {
         let mut header = vec!["frequency_hz".to_string()];
         for c in &report.curves {
@@ -220,14 +220,15 @@ fn print_rows(report: &FrfReport, csv: bool) {
             header.push(format!("{tag}_magnitude_db"));
             header.push(format!("{tag}_phase_deg"));
         }
-        println!("{}", header.join(","));
+        outln!("{}", header.join(","));
     } else {
-        println!(
+        outln!(
             "{} transmissibility, damping {}",
-            report.kind, report.damping
+            report.kind,
+            report.damping
         );
         for (i, c) in report.curves.iter().enumerate() {
-            println!("  [{}] {}", i + 1, c.label);
+            outln!("  [{}] {}", i + 1, c.label);
         }
         let mut header = format!("{:>12}", "f Hz");
         for i in 0..report.curves.len() {
@@ -237,7 +238,7 @@ fn print_rows(report: &FrfReport, csv: bool) {
                 "phase"
             ));
         }
-        println!("{header}");
+        outln!("{header}");
     }
     let n = report.curves.first().map_or(0, |c| c.points.len());
     for i in 0..n {
@@ -248,7 +249,7 @@ fn print_rows(report: &FrfReport, csv: bool) {
                 row.push(c.points[i].magnitude_db.to_string());
                 row.push(c.points[i].phase_deg.to_string());
             }
-            println!("{}", row.join(","));
+            outln!("{}", row.join(","));
         } else {
             let mut row = format!("{f:>12.3}");
             for c in &report.curves {
@@ -257,7 +258,8 @@ fn print_rows(report: &FrfReport, csv: bool) {
                     c.points[i].magnitude_db, c.points[i].phase_deg
                 ));
             }
-            println!("{row}");
+            outln!("{row}");
         }
     }
+    Ok(())
 }

@@ -4,6 +4,8 @@
 mod args;
 mod bands;
 mod compare;
+mod design;
+mod disorder;
 mod frf;
 mod output;
 mod run;
@@ -44,6 +46,13 @@ pub enum Command {
     Compare(compare::CompareArgs),
     /// Run a scene and check its RMS metrics against a baseline (exit 1 on a regression).
     Check(compare::CheckArgs),
+    /// Search mount designs for a scene under constraints, from the steady solve or the
+    /// stop bands.
+    Design(design::DesignArgs),
+    /// Combine the outputs of a study run in shards (`--shard I/N`).
+    Merge(design::MergeArgs),
+    /// Randomly perturbed mounts: transmissibility percentiles and the localisation factor.
+    Disorder(disorder::DisorderArgs),
 }
 
 /// Runs a parsed command line.
@@ -58,6 +67,9 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Modes(args) => steady::run_modes(&args)?,
         Command::Compare(args) => compare::run_compare(&args)?,
         Command::Check(args) => return Ok(compare::run_check(&args)?),
+        Command::Design(args) => design::run(&args)?,
+        Command::Merge(args) => design::run_merge(&args)?,
+        Command::Disorder(args) => disorder::run(&args)?,
     }
     Ok(ExitCode::SUCCESS)
 }

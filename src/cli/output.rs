@@ -3,6 +3,16 @@
 
 use std::path::{Path, PathBuf};
 
+/// `println!` that returns [`Error::Stdout`] instead of panicking when standard output
+/// cannot be written (a closed pipe, as in `mountsim bands ... | head`).
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout().lock(), $($arg)*).map_err($crate::error::Error::Stdout)?
+    }};
+}
+pub(crate) use outln;
+
 use crate::error::{Error, Result};
 
 /// An output file being prepared: checked before any work (the folder exists, the file does

@@ -9,7 +9,7 @@ use std::sync::Arc;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use super::output::OutputFile;
+use super::output::{outln, OutputFile};
 use crate::error::{Error, Result};
 use crate::metrics::{MetricsRecorder, RunSummary, SharedMetrics};
 use crate::record::mcap::{McapOptions, McapRecorder};
@@ -205,9 +205,9 @@ pub fn run(args: &RunArgs) -> Result<RunSummary> {
             path: "<stdout>".into(),
             reason: e.to_string(),
         })?;
-        println!("{text}");
+        outln!("{text}");
     } else {
-        print_summary(&args.scene.display().to_string(), &summary);
+        print_summary(&args.scene.display().to_string(), &summary)?;
     }
     Ok(summary)
 }
@@ -251,21 +251,30 @@ impl RerunTarget {
     }
 }
 
-fn print_summary(scene: &str, s: &RunSummary) {
-    println!(
+fn print_summary(scene: &str, s: &RunSummary) -> Result<()> {
+    outln!(
         "{scene}: window {:.3} s to {:.3} s ({} samples)",
-        s.window_s[0], s.window_s[1], s.samples
+        s.window_s[0],
+        s.window_s[1],
+        s.samples
     );
-    println!(
+    outln!(
         "{:<16} {:>16} {:>16} {:>16}",
-        "mount", "RMS m/s^2", "peak m/s^2", "force RMS N"
+        "mount",
+        "RMS m/s^2",
+        "peak m/s^2",
+        "force RMS N"
     );
     for m in &s.mounts {
-        println!(
+        outln!(
             "{:<16} {:>16.6e} {:>16.6e} {:>16.6e}",
-            m.name, m.transmitted_rms_m_s2, m.transmitted_peak_m_s2, m.bottom_force_rms_n
+            m.name,
+            m.transmitted_rms_m_s2,
+            m.transmitted_peak_m_s2,
+            m.bottom_force_rms_n
         );
     }
-    println!("{:<16} {:>16.6e}", "all mounts", s.transmitted_rms_m_s2);
-    println!("{:<16} {:>16.6e}", "engine", s.engine_rms_m_s2);
+    outln!("{:<16} {:>16.6e}", "all mounts", s.transmitted_rms_m_s2);
+    outln!("{:<16} {:>16.6e}", "engine", s.engine_rms_m_s2);
+    Ok(())
 }

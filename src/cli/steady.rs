@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use clap::Args;
 use serde::Serialize;
 
-use super::output::OutputFile;
+use super::output::{outln, OutputFile};
 use crate::error::{Error, Result};
 use crate::linear::{LinearModel, SteadyPoint};
 use crate::model::Model;
@@ -207,20 +207,20 @@ pub fn run(args: &SteadyArgs) -> Result<()> {
                 path: "<stdout>".into(),
                 reason: e.to_string(),
             })?;
-        println!("{text}");
+        outln!("{text}");
     } else {
         let orders = model.orders();
         let mut header = format!("{:>8} {:>14}", "rpm", "RMS m/s^2");
         for o in &orders {
             header.push_str(&format!(" {:>14}", format!("order {o}")));
         }
-        println!("{header}");
+        outln!("{header}");
         for r in &reports {
             let mut row = format!("{:>8.1} {:>14.6e}", r.rpm, r.transmitted_rms_m_s2);
             for o in &r.orders {
                 row.push_str(&format!(" {:>14.6e}", o.transmitted_rms_m_s2));
             }
-            println!("{row}");
+            outln!("{row}");
         }
     }
     Ok(())
@@ -306,11 +306,11 @@ pub fn run_modes(args: &ModesArgs) -> Result<()> {
                     reason: e.to_string(),
                 }
             })?;
-        println!("{text}");
+        outln!("{text}");
     } else {
-        println!("{:>4} {:>12} {:>10}  dominant motion", "#", "f Hz", "zeta");
+        outln!("{:>4} {:>12} {:>10}  dominant motion", "#", "f Hz", "zeta");
         for (i, m) in list.iter().enumerate() {
-            println!(
+            outln!(
                 "{:>4} {:>12.4} {:>10.5}  {} {:.0} %",
                 i + 1,
                 m.frequency_hz,

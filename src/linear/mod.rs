@@ -347,26 +347,35 @@ impl LinearModel {
     }
 
     /// The largest stable steps of the explicit integrators: `(body_dt_s, chain_dt_s)`.
-    /// Symplectic Euler is stable for `omega h < 2`. For the bodies, the fastest motion has
-    /// every interior chain node held (the explicit coupling sees the first chain spring
-    /// whole); for each chain, its fastest mode with both ends held.
-    pub fn stable_steps(&self) -> (f64, f64) {
+    ///
+    /// Symplectic Euler with explicit dashpots is stable on a mode of circular frequency
+    /// `omega` and modal decay rate `delta = zeta omega = phi^T C phi / (2 phi^T M phi)` for
+    /// `h <= 2 / (sqrt(omega^2 + delta^2) + delta)`, which is the classical bound
+    /// `omega h <= 2 (sqrt(1 + zeta^2) - zeta)`: the undamped `omega h < 2` when `zeta = 0`,
+    /// and `h < 2 m / c` for a pure dashpot. The limit is the smallest over all modes, since
+    /// a heavily damped slow mode can bind before the fastest one. For the bodies, the modes
+    /// have every interior chain node held (the explicit coupling sees the first chain spring
+    /// whole); for each chain, its modes with both ends held.
+    pub fn stable_steps(&self) -> Result<(f64, f64)> {
         let nb = self.dofs.bodies();
-        let omega_body = max_frequency(
+        let body = stable_step(
             &self.stiffness.view((0, 0), (nb, nb)).into_owned(),
             &self.body_mass,
-        );
-        let mut omega_chain = 0.0f64;
+            &self.damping.view((0, 0), (nb, nb)).into_owned(),
+        )?;
+        let mut chain = f64::INFINITY;
         for (&s, &len) in self.dofs.chain_start.iter().zip(&self.dofs.chain_len) {
             if len == 0 {
                 continue;
             }
-            let k = self.stiffness.view((s, s), (len, len)).into_owned();
-            let m = self.mass.view((s, s), (len, len)).into_owned();
-            omega_chain = omega_chain.max(max_frequency(&k, &m));
+            let block = |a: &DMatrix<f64>| a.view((s, s), (len, len)).into_owned();
+            chain = chain.min(stable_step(
+                &block(&self.stiffness),
+                &block(&self.mass),
+                &block(&self.damping),
+            )?);
         }
-        let dt = |w: f64| if w > 0.0 { 2.0 / w } else { f64::INFINITY };
-        (dt(omega_body), dt(omega_chain))
+        Ok((body, chain))
     }
 
     /// Natural modes: `(frequency_hz, damping_ratio, shape)`, ascending. The damping ratio is
@@ -381,7 +390,9 @@ impl LinearModel {
         };
         let a = &l_inv * &self.stiffness * l_inv.transpose();
         let a = (&a + a.transpose()) * 0.5;
-        let eig = SymmetricEigen::new(a);
+        let Some(eig) = SymmetricEigen::try_new(a, f64::EPSILON, EIGEN_MAX_ITERATIONS) else {
+            return Vec::new();
+        };
         let mut modes: Vec<(f64, f64, DVector<f64>)> = eig
             .eigenvalues
             .iter()
@@ -404,18 +415,47 @@ impl LinearModel {
     }
 }
 
-/// The largest `omega` of `K phi = omega^2 M phi` (M symmetric positive definite).
-fn max_frequency(k: &DMatrix<f64>, m: &DMatrix<f64>) -> f64 {
-    let Some(chol) = m.clone().cholesky() else {
-        return f64::INFINITY;
+/// The iteration cap of the symmetric eigen solver. The matrices here are at most a few
+/// hundred rows; the QR sweeps converge in a few per eigenvalue, so hitting the cap means a
+/// matrix with non-finite or absurd entries.
+const EIGEN_MAX_ITERATIONS: usize = 10_000;
+
+/// The largest stable step of symplectic Euler with explicit dashpots on `M q'' + C q' + K q`
+/// (M symmetric positive definite): the smallest over the undamped modes of
+/// `2 / (sqrt(omega^2 + delta^2) + delta)`, with `delta` the modal decay rate. Infinite for a
+/// system with neither stiffness nor damping.
+fn stable_step(k: &DMatrix<f64>, m: &DMatrix<f64>, c: &DMatrix<f64>) -> Result<f64> {
+    let unsolvable = |reason: &str| Error::Argument {
+        argument: "scene".into(),
+        reason: format!("the stable time step cannot be found: {reason}"),
     };
-    let Some(l_inv) = chol.l().try_inverse() else {
-        return f64::INFINITY;
-    };
+    let chol = m
+        .clone()
+        .cholesky()
+        .ok_or_else(|| unsolvable("the mass matrix is not positive definite"))?;
+    let l_inv = chol
+        .l()
+        .try_inverse()
+        .ok_or_else(|| unsolvable("the mass matrix is singular"))?;
     let a = &l_inv * k * l_inv.transpose();
     let a = (&a + a.transpose()) * 0.5;
-    let eig = SymmetricEigen::new(a);
-    eig.eigenvalues.iter().cloned().fold(0.0, f64::max).sqrt()
+    let eig = SymmetricEigen::try_new(a, f64::EPSILON, EIGEN_MAX_ITERATIONS)
+        .ok_or_else(|| unsolvable("the eigen solver did not converge"))?;
+    let mut step = f64::INFINITY;
+    for (&lambda, y) in eig.eigenvalues.iter().zip(eig.eigenvectors.column_iter()) {
+        let phi = l_inv.transpose() * y;
+        let modal_mass = phi.dot(&(m * &phi));
+        let decay = phi.dot(&(c * &phi)) / (2.0 * modal_mass);
+        if !lambda.is_finite() || !decay.is_finite() {
+            return Err(unsolvable("the matrices are not finite"));
+        }
+        let omega = lambda.max(0.0).sqrt();
+        let rate = (omega * omega + decay * decay).sqrt() + decay.max(0.0);
+        if rate > 0.0 {
+            step = step.min(2.0 / rate);
+        }
+    }
+    Ok(step)
 }
 
 /// The skew matrix `[r]x` with `[r]x v = r x v`.

@@ -74,35 +74,6 @@ fn point_names(points: &std::collections::BTreeMap<String, [f64; 3]>) -> String 
     }
 }
 
-/// An error of a mount file read for a scene, with the scene's field that names the file
-/// added to the reason (the error itself names the mount file).
-fn from_mount_file(e: Error, scene: &Path, field: &str) -> Error {
-    let context = format!("; read as {field} of {}", scene.display());
-    match e {
-        Error::Field {
-            path,
-            field,
-            reason,
-        } => Error::Field {
-            path,
-            field,
-            reason: format!("{reason}{context}"),
-        },
-        Error::Syntax {
-            path,
-            line,
-            column,
-            reason,
-        } => Error::Syntax {
-            path,
-            line,
-            column,
-            reason: format!("{reason}{context}"),
-        },
-        other => other,
-    }
-}
-
 struct Ctx<'a> {
     path: &'a Path,
 }
@@ -201,7 +172,7 @@ impl Model {
                         ));
                     }
                     let parsed: MountFile = read_json(&mount_path)
-                        .map_err(|e| from_mount_file(e, path, &field("mount_file")))?;
+                        .map_err(|e| e.read_as(&field("mount_file"), path))?;
                     (parsed, Some(mount_path))
                 }
                 (None, Some(inline)) => (inline.clone(), None),
@@ -220,11 +191,7 @@ impl Model {
             };
             let (file, mount_path) = mount_file;
             let mount = file.to_mount(&spec.name).map_err(|e| match &mount_path {
-                Some(p) => from_mount_file(
-                    Error::field(p, e.field, e.reason),
-                    path,
-                    &field("mount_file"),
-                ),
+                Some(p) => Error::field(p, e.field, e.reason).read_as(&field("mount_file"), path),
                 None => ctx.err(field(&format!("mount.{}", e.field)), e.reason),
             })?;
             let segments = mount

@@ -32,9 +32,30 @@ impl MountError {
     }
 }
 
+/// The most cells a mount may have. Real periodic mounts have a handful; the bound keeps
+/// the cell products (one matrix product per cell and frequency) and the lumped chains of a
+/// mistyped count from running for hours.
+pub const MAX_CELLS: usize = 10_000;
+
+fn check_cells(cells: usize) -> Result<(), MountError> {
+    if cells == 0 {
+        return Err(MountError::new(
+            "cells",
+            "a mount needs at least one cell (got 0)",
+        ));
+    }
+    if cells > MAX_CELLS {
+        return Err(MountError::new(
+            "cells",
+            format!("{cells} cells is more than the {MAX_CELLS} a mount may have"),
+        ));
+    }
+    Ok(())
+}
+
 /// A checked mount: every length, diameter, density and modulus positive and finite, every
 /// loss factor finite and non-negative, at least one segment in the cell and at least one
-/// cell.
+/// cell, and at most [`MAX_CELLS`] cells.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mount {
     name: String,
@@ -57,12 +78,7 @@ impl Mount {
         if cell.is_empty() {
             return Err(MountError::new("cell", "a cell needs at least one segment"));
         }
-        if cells == 0 {
-            return Err(MountError::new(
-                "cells",
-                "a mount needs at least one cell (got 0)",
-            ));
-        }
+        check_cells(cells)?;
         for (group, segments) in [
             ("engine_end", &engine_end),
             ("cell", &cell),
@@ -110,12 +126,7 @@ impl Mount {
 
     /// The same mount with `cells` cells (at least 1).
     pub fn with_cells(&self, cells: usize) -> Result<Mount, MountError> {
-        if cells == 0 {
-            return Err(MountError::new(
-                "cells",
-                "a mount needs at least one cell (got 0)",
-            ));
-        }
+        check_cells(cells)?;
         Ok(Mount {
             cells,
             ..self.clone()

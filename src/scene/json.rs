@@ -66,7 +66,8 @@ fn classify(path: &Path, text: &str, field: String, inner: serde_json::Error) ->
         field
     };
     let message = strip_location(&inner.to_string());
-    let location = format!("(line {}, column {})", inner.line(), inner.column());
+    let (line, column) = one_based(text, inner.line(), inner.column());
+    let location = format!("(line {line}, column {column})");
     match inner.classify() {
         serde_json::error::Category::Syntax | serde_json::error::Category::Eof => {
             // The typed parse also reports, as syntax, what well-formed JSON can hold but the
@@ -95,8 +96,8 @@ fn classify(path: &Path, text: &str, field: String, inner: serde_json::Error) ->
             }
             Error::Syntax {
                 path: path.to_path_buf(),
-                line: inner.line(),
-                column: inner.column(),
+                line,
+                column,
                 reason,
             }
         }
@@ -104,6 +105,17 @@ fn classify(path: &Path, text: &str, field: String, inner: serde_json::Error) ->
             Error::field(path, field, format!("{} {location}", plain_words(&message)))
         }
     }
+}
+
+/// serde_json reports column 0 when it stopped on a line break: the character it stopped
+/// on is then the break at the end of the line before, which is reported as one past that
+/// line's last character.
+fn one_based(text: &str, line: usize, column: usize) -> (usize, usize) {
+    if column > 0 || line <= 1 {
+        return (line, column.max(1));
+    }
+    let previous = text.lines().nth(line - 2).unwrap_or("");
+    (line - 1, previous.chars().count() + 1)
 }
 
 /// serde_json appends " at line L column C" to its messages; the location is reported in a

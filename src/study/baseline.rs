@@ -1,13 +1,15 @@
 //! Baselines: a scene's RMS metrics stored with how and when they were produced, and the
 //! check of a new run against them.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
 use super::compare::SceneAnalysis;
 use crate::error::{Error, Result};
+use crate::model::Model;
+use crate::scene::read_json;
 
 /// A stored baseline.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -31,31 +33,122 @@ pub struct Baseline {
     pub metrics: BTreeMap<String, f64>,
 }
 
+/// The name of a mount's metric: `mounts.NAME.QUANTITY`.
+fn mount_metric(mount: &str, quantity: &str) -> String {
+    format!("mounts.{mount}.{quantity}")
+}
+
+/// The name of an order's metric: `orders.ORDER.transmitted_rms_m_s2`.
+fn order_metric(order: f64) -> String {
+    format!("orders.{order}.transmitted_rms_m_s2")
+}
+
+const TOTAL: &str = "transmitted_rms_m_s2";
+const ENGINE: &str = "engine_rms_m_s2";
+const MOUNT_QUANTITIES: [&str; 2] = ["transmitted_rms_m_s2", "bottom_force_rms_n"];
+
 /// The metrics a baseline stores, by name.
 pub fn metrics_of(a: &SceneAnalysis) -> BTreeMap<String, f64> {
     let mut m = BTreeMap::new();
-    m.insert(
-        "transmitted_rms_m_s2".to_string(),
-        a.summary.transmitted_rms_m_s2,
-    );
-    m.insert("engine_rms_m_s2".to_string(), a.summary.engine_rms_m_s2);
+    m.insert(TOTAL.to_string(), a.summary.transmitted_rms_m_s2);
+    m.insert(ENGINE.to_string(), a.summary.engine_rms_m_s2);
     for mount in &a.summary.mounts {
-        m.insert(
-            format!("mounts.{}.transmitted_rms_m_s2", mount.name),
-            mount.transmitted_rms_m_s2,
-        );
-        m.insert(
-            format!("mounts.{}.bottom_force_rms_n", mount.name),
-            mount.bottom_force_rms_n,
-        );
+        let values = [mount.transmitted_rms_m_s2, mount.bottom_force_rms_n];
+        for (quantity, value) in MOUNT_QUANTITIES.iter().zip(values) {
+            m.insert(mount_metric(&mount.name, quantity), value);
+        }
     }
     for o in &a.orders {
-        m.insert(
-            format!("orders.{}.transmitted_rms_m_s2", o.order),
-            o.rms_m_s2,
-        );
+        m.insert(order_metric(o.order), o.rms_m_s2);
     }
     m
+}
+
+/// The names of the metrics a run of `model` produces (those of [`metrics_of`]), known
+/// before the run.
+pub fn metric_names(model: &Model) -> BTreeSet<String> {
+    let mut names: BTreeSet<String> = [TOTAL, ENGINE].iter().map(|s| s.to_string()).collect();
+    for mount in &model.mounts {
+        names.extend(
+            MOUNT_QUANTITIES
+                .iter()
+                .map(|q| mount_metric(&mount.name, q)),
+        );
+    }
+    names.extend(model.orders().into_iter().map(order_metric));
+    names
+}
+
+/// Reads a baseline and checks its numbers: a tolerance that is finite and not negative, a
+/// duration that is positive with the metric window inside it, and at least one metric,
+/// each finite and not negative (an RMS).
+pub fn read_baseline(path: &Path) -> Result<Baseline> {
+    let b: Baseline = read_json(path)?;
+    let refuse = |field: &str, reason: String| Err(Error::field(path, field, reason));
+    if !(b.rtol.is_finite() && b.rtol >= 0.0) {
+        return refuse(
+            "rtol",
+            format!("must be finite and not negative (got {})", b.rtol),
+        );
+    }
+    if !(b.duration_s.is_finite() && b.duration_s > 0.0) {
+        return refuse(
+            "duration_s",
+            format!("must be positive and finite (got {})", b.duration_s),
+        );
+    }
+    if !(b.metrics_from_s.is_finite() && b.metrics_from_s >= 0.0 && b.metrics_from_s < b.duration_s)
+    {
+        return refuse(
+            "metrics_from_s",
+            format!(
+                "must lie in [0, duration_s = {} s) (got {})",
+                b.duration_s, b.metrics_from_s
+            ),
+        );
+    }
+    if b.metrics.is_empty() {
+        return refuse("metrics", "holds no metric to check".into());
+    }
+    for (name, &value) in &b.metrics {
+        if !(value.is_finite() && value >= 0.0) {
+            return refuse(
+                &format!("metrics.{name}"),
+                format!("an RMS is finite and not negative (got {value})"),
+            );
+        }
+    }
+    Ok(b)
+}
+
+/// Checks, before the run, that the baseline is of the scene at `scene_path` and that every
+/// metric it stores is one the scene's model produces.
+pub fn check_applies(
+    baseline: &Baseline,
+    baseline_path: &Path,
+    scene_path: &Path,
+    model: &Model,
+) -> Result<()> {
+    let name = scene_file_name(scene_path);
+    if baseline.scene != name {
+        return Err(Error::field(
+            baseline_path,
+            "scene",
+            format!(
+                "this baseline is for the scene \"{}\", not \"{name}\"",
+                baseline.scene
+            ),
+        ));
+    }
+    let names = metric_names(model);
+    if let Some(missing) = baseline.metrics.keys().find(|k| !names.contains(*k)) {
+        return Err(Error::field(
+            baseline_path,
+            format!("metrics.{missing}"),
+            format!("{name} has no such metric (a mount or order was renamed or removed)"),
+        ));
+    }
+    Ok(())
 }
 
 /// One metric's check.
@@ -74,7 +167,7 @@ pub struct CheckRow {
 }
 
 /// Checks `analysis` against `baseline` (read from `baseline_path`, for the scene file
-/// `scene_path`).
+/// `scene_path`; [`check_applies`] has been called before the run).
 pub fn check(
     baseline: &Baseline,
     baseline_path: &Path,
@@ -83,16 +176,6 @@ pub fn check(
     rtol: f64,
 ) -> Result<Vec<CheckRow>> {
     let name = scene_file_name(scene_path);
-    if baseline.scene != name {
-        return Err(Error::field(
-            baseline_path,
-            "scene",
-            format!(
-                "this baseline is for the scene \"{}\", not \"{name}\"",
-                baseline.scene
-            ),
-        ));
-    }
     let now = metrics_of(analysis);
     let mut rows = Vec::new();
     for (metric, &b) in &baseline.metrics {
@@ -100,7 +183,7 @@ pub fn check(
             return Err(Error::field(
                 baseline_path,
                 format!("metrics.{metric}"),
-                "the scene has no such metric (a mount or order was renamed or removed)",
+                format!("{name} has no such metric (a mount or order was renamed or removed)"),
             ));
         };
         let relative = if b == 0.0 {

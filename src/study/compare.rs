@@ -47,11 +47,15 @@ pub struct SceneRun {
 /// Runs a scene (with its shortened test window if `test_duration`) and keeps its metrics.
 pub fn run_scene(path: &Path, test_duration: bool) -> Result<SceneRun> {
     let (model, _) = crate::load_scene(path)?;
-    let model = match (test_duration, model.time.test_window_s) {
+    run_model(path, with_test_window(model, test_duration))
+}
+
+/// The model with its shortened test window if `test_duration` and the scene gives one.
+pub fn with_test_window(model: Model, test_duration: bool) -> Model {
+    match (test_duration, model.time.test_window_s) {
         (true, Some((d, from))) => model.with_duration(d, from),
         _ => model,
-    };
-    run_model(path, model)
+    }
 }
 
 /// Runs an already loaded model of the scene at `path` and keeps its metrics.

@@ -5,7 +5,11 @@
 mod baseline;
 mod compare;
 
-pub use baseline::{check, metrics_of, scene_file_name as scene_file_name_of, Baseline, CheckRow};
+pub use baseline::{
+    check, check_applies, metric_names, metrics_of, read_baseline,
+    scene_file_name as scene_file_name_of, Baseline, CheckRow,
+};
 pub use compare::{
-    analyse, run_model, run_scene, ComparisonFile, OrderResult, SceneAnalysis, SceneRun,
+    analyse, run_model, run_scene, with_test_window, ComparisonFile, OrderResult, SceneAnalysis,
+    SceneRun,
 };

@@ -1,0 +1,2 @@
+//! Placeholder bench (design), being written.
+fn main() {}

@@ -1,0 +1,2 @@
+//! Placeholder bench (disorder), being written.
+fn main() {}

@@ -1,0 +1,1 @@
+//! Mount design studies (placeholder, being written).

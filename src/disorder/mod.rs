@@ -1,0 +1,1 @@
+//! Disordered mounts (placeholder, being written).
