@@ -100,6 +100,12 @@ impl Error {
                 column,
                 reason: format!("{reason}{context}"),
             },
+            // A file that cannot be read at all is the container's field's fault.
+            Error::Read { path, source } => Error::Field {
+                path: container.to_path_buf(),
+                field: field.to_string(),
+                reason: format!("cannot read {}: {source}", path.display()),
+            },
             other => other,
         }
     }

@@ -1,0 +1,492 @@
+//! The search: a Latin-hypercube start over the whole design space, evaluated in parallel
+//! (and splittable into shards), then Nelder-Mead (argmin) from the best distinct starts
+//! over their continuous variables, with the cell count and materials held.
+
+use argmin::core::{CostFunction, Executor, State};
+use argmin::solver::neldermead::NelderMead;
+use rand::seq::SliceRandom;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::candidate::{
+    continuous_coordinates, decode, dimensions, model_with_mount, properties, violations, Design,
+    Properties, Violation,
+};
+use super::objective::objective_value;
+use super::spec::DesignProblem;
+use crate::error::{Error, Result};
+use crate::linear::LinearModel;
+use crate::scene::MountFile;
+
+/// One evaluated candidate.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Evaluation {
+    /// Where it came from: `start N`, `refined from start N`, or a baseline's label.
+    pub origin: String,
+    /// Its unit coordinates (empty for a baseline).
+    pub x: Vec<f64>,
+    /// The design.
+    pub design: Design,
+    /// Its properties (None if its model could not be built).
+    pub properties: Option<Properties>,
+    /// The constraints it breaks (empty: feasible).
+    pub violations: Vec<Violation>,
+    /// The objective (m/s^2, or one minus the coverage); None if not evaluated.
+    pub objective: Option<f64>,
+    /// Why it could not be evaluated, if so.
+    pub error: Option<String>,
+}
+
+impl Evaluation {
+    /// Feasible and evaluated.
+    pub fn is_feasible(&self) -> bool {
+        self.violations.is_empty() && self.objective.is_some()
+    }
+
+    /// The sum of the relative excesses of its violations.
+    pub fn total_excess(&self) -> f64 {
+        if self.error.is_some() {
+            return f64::INFINITY;
+        }
+        self.violations.iter().map(|v| v.excess).sum()
+    }
+
+    /// The ranking key: feasible candidates by objective first, then the others by their
+    /// total excess.
+    pub fn rank_key(&self) -> (u8, f64) {
+        match (self.is_feasible(), self.objective) {
+            (true, Some(o)) => (0, o),
+            _ => (1, self.total_excess()),
+        }
+    }
+}
+
+/// Evaluates a mount in the problem's scene. `always_objective`: evaluate the objective of
+/// an infeasible candidate too (the refinement's penalty needs it).
+pub fn evaluate_mount(
+    problem: &DesignProblem,
+    origin: String,
+    x: Vec<f64>,
+    design: Design,
+    mut violations_in: Vec<Violation>,
+    always_objective: bool,
+) -> Evaluation {
+    let file: MountFile = design.mount_file("");
+    let failed = |error: String, violations: Vec<Violation>| Evaluation {
+        origin: origin.clone(),
+        x: x.clone(),
+        design: design.clone(),
+        properties: None,
+        violations,
+        objective: None,
+        error: Some(error),
+    };
+    let (mount, model) = match model_with_mount(problem, &file) {
+        Ok(v) => v,
+        Err(e) => return failed(e.to_string(), violations_in),
+    };
+    let linear = LinearModel::assemble(&model);
+    let props = match properties(&mount, &linear) {
+        Ok(p) => p,
+        Err(e) => return failed(e.to_string(), violations_in),
+    };
+    violations_in.extend(violations(&problem.constraints, &props));
+    let objective = if violations_in.is_empty() || always_objective {
+        Some(objective_value(
+            &problem.objective,
+            &mount,
+            &model,
+            &linear,
+            problem.search.base_step_rpm,
+            problem.search.points_per_half_width,
+        ))
+    } else {
+        None
+    };
+    Evaluation {
+        origin,
+        x,
+        design,
+        properties: Some(props),
+        violations: violations_in,
+        objective,
+        error: None,
+    }
+}
+
+/// Evaluates unit coordinates.
+pub fn evaluate_point(
+    problem: &DesignProblem,
+    origin: String,
+    x: Vec<f64>,
+    always: bool,
+) -> Evaluation {
+    let (design, v) = decode(problem, &x);
+    evaluate_mount(problem, origin, x, design, v.into_iter().collect(), always)
+}
+
+/// A Latin-hypercube sample of `n` points in `[0, 1)^dims`: each coordinate's `n` strata
+/// are used once, in an order drawn from `seed`, with a uniform offset inside each.
+pub fn latin_hypercube(n: usize, dims: usize, seed: u64) -> Vec<Vec<f64>> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut points = vec![vec![0.0; dims]; n];
+    for d in 0..dims {
+        let mut strata: Vec<usize> = (0..n).collect();
+        strata.shuffle(&mut rng);
+        for (p, s) in points.iter_mut().zip(strata) {
+            p[d] = (s as f64 + rng.random::<f64>()) / n as f64;
+        }
+    }
+    points
+}
+
+/// A deterministic part of a study: shard `index` (1-based) of `count`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    /// 1-based index.
+    pub index: usize,
+    /// Number of shards.
+    pub count: usize,
+}
+
+impl Shard {
+    /// The whole study.
+    pub const WHOLE: Shard = Shard { index: 1, count: 1 };
+
+    /// Parses `I/N` with `1 <= I <= N`.
+    pub fn parse(s: &str) -> Result<Shard> {
+        let bad = |reason: String| Error::argument("--shard", reason);
+        let (i, n) = s
+            .split_once('/')
+            .ok_or_else(|| bad(format!("expected I/N, such as 2/8 (got \"{s}\")")))?;
+        let parse = |t: &str| {
+            t.trim()
+                .parse::<usize>()
+                .map_err(|_| bad(format!("\"{t}\" is not a whole number (in \"{s}\")")))
+        };
+        let (index, count) = (parse(i)?, parse(n)?);
+        if count == 0 || index == 0 || index > count {
+            return Err(bad(format!("needs 1 <= I <= N (got {index}/{count})")));
+        }
+        Ok(Shard { index, count })
+    }
+
+    /// Whether item `i` (0-based) belongs to this shard: items are dealt round-robin.
+    pub fn owns(&self, i: usize) -> bool {
+        i % self.count == self.index - 1
+    }
+}
+
+/// The start stage's output: every start this shard owns, evaluated.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Candidates {
+    /// The spec as written (a merge refuses shards of different specs).
+    pub spec: serde_json::Value,
+    /// The number of start samples of the whole study.
+    pub samples: usize,
+    /// The shards this file holds, 1-based, ascending.
+    pub shards: Vec<usize>,
+    /// Out of how many.
+    pub shard_count: usize,
+    /// `(start index, evaluation)`, ascending by index.
+    pub starts: Vec<(usize, Evaluation)>,
+}
+
+/// Evaluates the starts of `shard` in parallel; `progress` is called once per start.
+pub fn evaluate_starts(
+    problem: &DesignProblem,
+    shard: Shard,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Candidates> {
+    let n = problem.search.samples;
+    let points = latin_hypercube(n, dimensions(problem), problem.search.seed);
+    let starts: Vec<(usize, Evaluation)> = points
+        .into_par_iter()
+        .enumerate()
+        .filter(|(i, _)| shard.owns(*i))
+        .map(|(i, x)| {
+            let e = evaluate_point(problem, format!("start {i}"), x, false);
+            progress();
+            (i, e)
+        })
+        .collect();
+    Ok(Candidates {
+        spec: serde_json::to_value(&problem.spec).map_err(|e| Error::Write {
+            path: problem.spec_path.clone(),
+            reason: e.to_string(),
+        })?,
+        samples: n,
+        shards: vec![shard.index],
+        shard_count: shard.count,
+        starts,
+    })
+}
+
+/// Combines shard outputs: the same spec and sample count, each shard once, all shards
+/// present. The result is what one unsharded run writes. `names` label the inputs in
+/// errors.
+pub fn merge(parts: Vec<(String, Candidates)>) -> Result<Candidates> {
+    let Some((first_name, first)) = parts.first() else {
+        return Err(Error::argument("merge", "no shard files given"));
+    };
+    let (spec, samples, count) = (first.spec.clone(), first.samples, first.shard_count);
+    let mut seen = vec![None::<String>; count];
+    let mut starts = Vec::new();
+    for (name, part) in &parts {
+        let refuse = |field: &str, reason: String| Error::field(name, field, reason);
+        if part.spec != spec {
+            return Err(refuse(
+                "spec",
+                format!("comes from another design spec than {first_name}"),
+            ));
+        }
+        if part.samples != samples {
+            return Err(refuse(
+                "samples",
+                format!(
+                    "{} start samples, but {first_name} has {samples}",
+                    part.samples
+                ),
+            ));
+        }
+        if part.shard_count != count {
+            return Err(refuse(
+                "shard_count",
+                format!(
+                    "split in {} shards, but {first_name} in {count}",
+                    part.shard_count
+                ),
+            ));
+        }
+        for &s in &part.shards {
+            if s == 0 || s > count {
+                return Err(refuse(
+                    "shards",
+                    format!("shard {s} of {count} does not exist"),
+                ));
+            }
+            if let Some(other) = &seen[s - 1] {
+                return Err(refuse(
+                    "shards",
+                    format!("shard {s}/{count} is also in {other}"),
+                ));
+            }
+            seen[s - 1] = Some(name.clone());
+        }
+        for (i, _) in &part.starts {
+            let owner = Shard {
+                index: 1 + i % count,
+                count,
+            };
+            if !part.shards.contains(&owner.index) || *i >= samples {
+                return Err(refuse(
+                    "starts",
+                    format!(
+                        "start {i} does not belong to the shards {:?} of {count}",
+                        part.shards
+                    ),
+                ));
+            }
+        }
+        starts.extend(part.starts.iter().cloned());
+    }
+    if let Some(missing) = seen.iter().position(Option::is_none) {
+        return Err(Error::argument(
+            "merge",
+            format!("shard {}/{count} is missing", missing + 1),
+        ));
+    }
+    starts.sort_by_key(|(i, _)| *i);
+    let expected = samples;
+    if starts.len() != expected {
+        return Err(Error::argument(
+            "merge",
+            format!(
+                "the shards hold {} starts, not the {expected} of the study",
+                starts.len()
+            ),
+        ));
+    }
+    Ok(Candidates {
+        spec,
+        samples,
+        shards: (1..=count).collect(),
+        shard_count: count,
+        starts,
+    })
+}
+
+/// The penalised cost Nelder-Mead minimises over the continuous coordinates.
+struct Refinement<'a> {
+    problem: &'a DesignProblem,
+    start: Vec<f64>,
+    free: Vec<usize>,
+}
+
+impl Refinement<'_> {
+    fn point(&self, y: &[f64]) -> Vec<f64> {
+        let mut x = self.start.clone();
+        for (&i, &v) in self.free.iter().zip(y) {
+            x[i] = v;
+        }
+        x
+    }
+}
+
+/// The weight of a unit relative constraint excess against the log of the objective.
+const PENALTY: f64 = 50.0;
+
+impl CostFunction for Refinement<'_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+
+    fn cost(&self, y: &Self::Param) -> std::result::Result<f64, argmin::core::Error> {
+        let outside: f64 = y.iter().map(|v| (v - v.clamp(0.0, 1.0)).abs()).sum();
+        let e = evaluate_point(self.problem, String::new(), self.point(y), true);
+        let Some(objective) = e.objective else {
+            return Ok(1e6 + outside);
+        };
+        Ok(objective.max(1e-300).ln() + PENALTY * (e.total_excess() + outside))
+    }
+}
+
+/// Nelder-Mead from `start` (a feasible start's coordinates).
+fn refine_one(problem: &DesignProblem, origin: usize, start: &[f64]) -> Option<Evaluation> {
+    let free = continuous_coordinates(problem);
+    if free.is_empty() {
+        return None;
+    }
+    let y0: Vec<f64> = free.iter().map(|&i| start[i]).collect();
+    let mut simplex = vec![y0.clone()];
+    for k in 0..y0.len() {
+        let mut y = y0.clone();
+        y[k] = if y[k] > 0.5 { y[k] - 0.05 } else { y[k] + 0.05 };
+        simplex.push(y);
+    }
+    let cost = Refinement {
+        problem,
+        start: start.to_vec(),
+        free: free.clone(),
+    };
+    let solver = NelderMead::new(simplex).with_sd_tolerance(1e-6).ok()?;
+    let result = Executor::new(cost, solver)
+        .configure(|s| s.max_iters(problem.search.iterations))
+        .run()
+        .ok()?;
+    let best = result.state().get_best_param()?.clone();
+    let mut x = start.to_vec();
+    for (&i, &v) in free.iter().zip(&best) {
+        x[i] = v.clamp(0.0, 1.0);
+    }
+    Some(evaluate_point(
+        problem,
+        format!("refined from start {origin}"),
+        x,
+        false,
+    ))
+}
+
+/// The starts to refine: the best feasible start of each distinct cell count and material
+/// choice, the `count` best of those.
+pub fn refinement_starts(candidates: &Candidates, count: usize) -> Vec<(usize, Vec<f64>)> {
+    let mut feasible: Vec<&(usize, Evaluation)> = candidates
+        .starts
+        .iter()
+        .filter(|(_, e)| e.is_feasible())
+        .collect();
+    feasible.sort_by(|a, b| {
+        a.1.rank_key()
+            .partial_cmp(&b.1.rank_key())
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    let mut kinds: Vec<(usize, Vec<String>)> = Vec::new();
+    let mut out = Vec::new();
+    for (i, e) in feasible {
+        let kind = (
+            e.design.cells,
+            e.design.cell.iter().map(|s| s.material.clone()).collect(),
+        );
+        if kinds.contains(&kind) {
+            continue;
+        }
+        kinds.push(kind);
+        out.push((*i, e.x.clone()));
+        if out.len() == count {
+            break;
+        }
+    }
+    out
+}
+
+/// Refines the starts in parallel.
+pub fn refine(
+    problem: &DesignProblem,
+    starts: &[(usize, Vec<f64>)],
+    progress: &(dyn Fn() + Sync),
+) -> Vec<Evaluation> {
+    starts
+        .par_iter()
+        .filter_map(|(i, x)| {
+            let r = refine_one(problem, *i, x);
+            progress();
+            r
+        })
+        .collect()
+}
+
+/// Evaluates the baselines (their constraint violations are reported, not enforced).
+pub fn evaluate_baselines(problem: &DesignProblem) -> Vec<Evaluation> {
+    problem
+        .baselines
+        .par_iter()
+        .map(|b| {
+            let design = Design {
+                cells: b.mount.cells,
+                cell: b.mount.cell.clone(),
+            };
+            let mut e = evaluate_mount(
+                problem,
+                b.label.clone(),
+                Vec::new(),
+                design,
+                Vec::new(),
+                true,
+            );
+            if !b.mount.engine_end.is_empty() || !b.mount.receiver_end.is_empty() {
+                e.error = Some("end segments are not supported in a design study".into());
+                e.objective = None;
+            }
+            e
+        })
+        .collect()
+}
+
+/// Sorts evaluations best first.
+pub fn rank(evaluations: &mut [Evaluation]) {
+    evaluations.sort_by(|a, b| {
+        a.rank_key()
+            .partial_cmp(&b.rank_key())
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+}
+
+/// The constraint that binds when no start is feasible: the one the fewest starts meet,
+/// and the least excess any start has on it.
+pub fn binding_when_infeasible(candidates: &Candidates) -> Option<(String, usize, f64)> {
+    let mut counts: std::collections::BTreeMap<String, (usize, f64)> = Default::default();
+    for (_, e) in &candidates.starts {
+        for v in &e.violations {
+            let entry = counts
+                .entry(v.constraint.clone())
+                .or_insert((0, f64::INFINITY));
+            entry.0 += 1;
+            entry.1 = entry.1.min(v.excess);
+        }
+    }
+    counts
+        .into_iter()
+        .max_by_key(|(_, (n, _))| *n)
+        .map(|(c, (n, least))| (c, n, least))
+}

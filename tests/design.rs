@@ -1,0 +1,308 @@
+//! Design studies: the shipped design against the time domain, the rpm grid's resolution of
+//! resonances, the constraints, and sharded studies merged.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use mountsim::design::candidate::{first_surge_hz, model_with_mount};
+use mountsim::design::objective::{adaptive_rpm_grid, resonances};
+use mountsim::design::search::evaluate_mount;
+use mountsim::design::{read_design_spec, uniform_rpm_grid, Design, Objective, RpmCurve};
+use mountsim::linear::LinearModel;
+use mountsim::scene::{read_json, read_mount, MountFile};
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn at_root(p: &str) -> PathBuf {
+    root().join(p)
+}
+
+fn mountsim(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_mountsim"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("the binary runs")
+}
+
+fn orders_of(objective: &Objective) -> Vec<f64> {
+    match objective {
+        Objective::TransmittedRms { orders, .. } => orders.clone(),
+        Objective::StopBandCoverage { .. } => panic!("the shipped spec minimises the RMS"),
+    }
+}
+
+/// The shipped design in its shipped scene, run up in the time domain from 1000 to 6000 rpm
+/// in 5 s, transmits what the steady solve predicts over the metric window's speeds
+/// (2000 to 6000 rpm from t = 1 s): the run-up is slow enough to be quasi-steady, so the
+/// time-averaged square of a linear run-up is the rpm-average of the steady square. The
+/// issue asks for 3 %.
+#[test]
+fn the_designed_scene_in_the_time_domain_confirms_the_steady_prediction() {
+    let scene = at_root("scenes/standard-designed-runup.json");
+    let (model, _) = mountsim::load_scene(&scene).expect("the designed scene loads");
+    let (t0, t1) = (model.time.metrics_from_s, model.time.duration_s);
+    let rpm = |t: f64| model.speed.state(t).1 * 60.0 / std::f64::consts::TAU;
+    let (rpm0, rpm1) = (rpm(t0), rpm(t1));
+    assert!(
+        (rpm0 - 2000.0).abs() < 1e-6 && (rpm1 - 6000.0).abs() < 1e-6,
+        "{rpm0} {rpm1}"
+    );
+    let linear = LinearModel::assemble(&model);
+    let predicted = RpmCurve::new(
+        &linear,
+        &model,
+        uniform_rpm_grid(rpm0, rpm1, 0.5),
+        &model.orders(),
+    )
+    .overall_rms_m_s2();
+    let run = mountsim::study::run_scene(&scene, false).expect("the run");
+    let measured = run.metrics.summary().transmitted_rms_m_s2;
+    let relative = (measured / predicted - 1.0).abs();
+    eprintln!(
+        "time domain {measured:.6e}, steady {predicted:.6e}, {:.3} %",
+        100.0 * relative
+    );
+    assert!(relative < 0.03, "{measured} against {predicted}");
+}
+
+/// The shipped design meets the spec: the plain mount's static stiffness within 5 %, the
+/// strain cap, and a lower objective than both baselines (on the fine confirmation grid).
+/// The stiffness is checked against the closed form `1 / sum L / (E A)` of the file's own
+/// numbers, not the library's.
+#[test]
+fn the_shipped_design_beats_both_baselines_within_its_constraints() {
+    let problem = read_design_spec(&at_root("scenes/design-standard.json")).expect("the spec");
+    let designed: MountFile =
+        read_json(&at_root("scenes/mounts/designed-standard.json")).expect("the design");
+    let plain = read_mount(&at_root("scenes/mounts/plain-rubber.json")).expect("plain");
+    let modulus = |name: &str| match name {
+        "aluminium" => 69.0e9,
+        "steel" => 207.0e9,
+        "rubber" => 2.45e6,
+        other => panic!("unexpected material {other}"),
+    };
+    let compliance: f64 = designed.cells as f64
+        * designed
+            .cell
+            .iter()
+            .map(|s| {
+                s.length_m
+                    / (modulus(&s.material) * std::f64::consts::PI * s.diameter_m.powi(2) / 4.0)
+            })
+            .sum::<f64>();
+    let k = 1.0 / compliance;
+    let k_plain = plain.static_stiffness_n_m();
+    assert!((k / k_plain - 1.0).abs() <= 0.05, "{k} against {k_plain}");
+
+    let design = Design {
+        cells: designed.cells,
+        cell: designed.cell.clone(),
+    };
+    let e = evaluate_mount(
+        &problem,
+        "shipped".into(),
+        Vec::new(),
+        design,
+        Vec::new(),
+        true,
+    );
+    assert!(e.is_feasible(), "{:?}", e.violations);
+    let p = e.properties.expect("properties");
+    assert!(
+        p.max_static_strain <= 0.10 + 1e-12,
+        "{}",
+        p.max_static_strain
+    );
+    let orders = orders_of(&problem.objective);
+    let fine = |mount: &MountFile| {
+        let (_, model) = model_with_mount(&problem, mount).expect("a model");
+        let linear = LinearModel::assemble(&model);
+        RpmCurve::new(
+            &linear,
+            &model,
+            uniform_rpm_grid(1000.0, 6000.0, 0.5),
+            &orders,
+        )
+        .overall_rms_m_s2()
+    };
+    let ours = fine(&designed);
+    for b in &problem.baselines {
+        let theirs = fine(&b.mount);
+        eprintln!("{}: {theirs:.5e}, design {ours:.5e}", b.label);
+        assert!(
+            ours < theirs,
+            "{}: {theirs} is not beaten by {ours}",
+            b.label
+        );
+    }
+}
+
+/// The resolution the issue asks for: on the Fig. 10 mount, whose lightly damped surge
+/// modes (zeta about 0.013 at 132 Hz, a half-power half-width of about 50 rpm where order 2
+/// crosses them near 4000 rpm) are the narrowest peaks, the adaptive grid (a 100 rpm base
+/// here) agrees with a 0.25 rpm uniform grid (the reference: some 200 points per half-width)
+/// within 0.1 %, while the 100 rpm base grid alone, which steps over the peaks, is off by
+/// far more.
+#[test]
+fn the_adaptive_rpm_grid_resolves_the_resonance_crossings() {
+    let problem = read_design_spec(&at_root("scenes/design-standard.json")).expect("the spec");
+    let fig10 = problem
+        .baselines
+        .iter()
+        .find(|b| b.label.starts_with("fig10"))
+        .expect("the fig10 baseline");
+    let (_, model) = model_with_mount(&problem, &fig10.mount).expect("a model");
+    let linear = LinearModel::assemble(&model);
+    let orders = orders_of(&problem.objective);
+    let res = resonances(&linear);
+    let narrowest = res
+        .iter()
+        .filter(|(f, _)| *f > 100.0 && *f < 600.0)
+        .flat_map(|(f, z)| orders.iter().map(move |n| 60.0 * f * z / n))
+        .filter(|w| *w > 0.0)
+        .fold(f64::INFINITY, f64::min);
+    assert!(narrowest > 20.0 * 0.25, "{narrowest} rpm");
+    let curve = |grid: Vec<f64>| RpmCurve::new(&linear, &model, grid, &orders).overall_rms_m_s2();
+    let reference = curve(uniform_rpm_grid(1000.0, 6000.0, 0.25));
+    let adaptive = curve(adaptive_rpm_grid(1000.0, 6000.0, &orders, &res, 100.0, 4));
+    let coarse = curve(uniform_rpm_grid(1000.0, 6000.0, 100.0));
+    let err = |v: f64| (v / reference - 1.0).abs();
+    eprintln!(
+        "narrowest half-width {narrowest:.1} rpm; adaptive {:.4} %, 100 rpm uniform {:.4} %",
+        100.0 * err(adaptive),
+        100.0 * err(coarse)
+    );
+    assert!(err(adaptive) < 0.001, "{adaptive} against {reference}");
+    assert!(
+        err(coarse) > 10.0 * err(adaptive),
+        "{coarse} {adaptive} {reference}"
+    );
+}
+
+/// The first surge frequency of a plain rod with both ends held is `c / (2 L)`.
+#[test]
+fn the_first_surge_of_a_plain_rod_is_c_over_2l() {
+    let plain = read_mount(&at_root("scenes/mounts/plain-rubber.json")).expect("plain");
+    let c = (2.45e6f64 / 1200.0).sqrt();
+    let expected = c / (2.0 * 0.075);
+    let f = first_surge_hz(&plain).expect("a surge mode");
+    assert!((f / expected - 1.0).abs() < 1e-9, "{f} against {expected}");
+}
+
+/// A study run in 3 shards and merged equals the unsharded study, byte for byte, and a
+/// design run from the merged starts finds the same best design as one that evaluates them
+/// itself.
+#[test]
+fn a_study_in_three_shards_merges_into_the_unsharded_one() {
+    let dir = tempfile::tempdir().expect("a temp dir");
+    let spec = "tests/design/small-spec.json";
+    let out = |name: &str| dir.path().join(name).display().to_string();
+    let whole = out("whole.json");
+    let o = mountsim(&[
+        "design",
+        spec,
+        "--shard",
+        "1/1",
+        "--candidates-out",
+        &whole,
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut parts = Vec::new();
+    for i in 1..=3 {
+        let part = out(&format!("part{i}.json"));
+        let shard = format!("{i}/3");
+        let o = mountsim(&[
+            "design",
+            spec,
+            "--shard",
+            &shard,
+            "--candidates-out",
+            &part,
+            "--quiet",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        parts.push(part);
+    }
+    // Shards in any order.
+    let merged = out("merged.json");
+    let o = mountsim(&["merge", &parts[2], &parts[0], &parts[1], "--out", &merged]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let a: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&whole).expect("whole")).expect("JSON");
+    let b: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&merged).expect("merged")).expect("JSON");
+    assert_eq!(a["starts"], b["starts"]);
+    assert_eq!(a["spec"], b["spec"]);
+    assert_eq!(a["starts"].as_array().expect("starts").len(), 12);
+
+    // A missing shard is refused, and so is a shard given twice.
+    let o = mountsim(&["merge", &parts[0], &parts[1], "--out", &out("bad.json")]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("shard 3/3 is missing"));
+    let o = mountsim(&[
+        "merge",
+        &parts[0],
+        &parts[0],
+        &parts[1],
+        &parts[2],
+        "--out",
+        &out("bad2.json"),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("shard 1/3 is also in"));
+
+    let best = |extra: &[&str]| {
+        let mut args = vec!["design", spec, "--json", "--quiet"];
+        args.extend_from_slice(extra);
+        let o = mountsim(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON");
+        v["best"]["design"].clone()
+    };
+    assert_eq!(best(&[]), best(&["--candidates", &merged]));
+}
+
+/// A spec whose constraints no design can meet says so, and names the constraint that
+/// binds.
+#[test]
+fn impossible_constraints_name_the_binding_one() {
+    let dir = tempfile::tempdir().expect("a temp dir");
+    let text = std::fs::read_to_string(at_root("tests/design/small-spec.json")).expect("spec");
+    let mut spec: serde_json::Value = serde_json::from_str(&text).expect("JSON");
+    for p in ["scene"] {
+        let v = spec[p].as_str().expect("a path").replace("../../", "");
+        spec[p] = at_root(&v).display().to_string().into();
+    }
+    for (_, v) in spec["baselines"]
+        .as_object_mut()
+        .expect("baselines")
+        .iter_mut()
+    {
+        *v = at_root(&v.as_str().expect("a path").replace("../../", ""))
+            .display()
+            .to_string()
+            .into();
+    }
+    spec["constraints"]["static_stiffness"]["of_mount"] =
+        at_root("scenes/mounts/plain-rubber.json")
+            .display()
+            .to_string()
+            .into();
+    // A strain cap of 1 % needs a rubber diameter of about 124 mm at this load; the bounds
+    // allow 60.
+    spec["constraints"]["max_static_strain"] = 0.01.into();
+    let path = dir.path().join("impossible.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&spec).expect("JSON")).expect("write");
+    let o = mountsim(&["design", &path.display().to_string(), "--quiet"]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("constraints.max_static_strain"), "{stderr}");
+    assert!(
+        stderr.contains("no start of 12 meets the constraints"),
+        "{stderr}"
+    );
+}
