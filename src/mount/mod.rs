@@ -53,9 +53,9 @@ fn check_cells(cells: usize) -> Result<(), MountError> {
     Ok(())
 }
 
-/// A checked mount: every length, diameter, density and modulus positive and finite, every
-/// loss factor finite and non-negative, at least one segment in the cell and at least one
-/// cell, and at most [`MAX_CELLS`] cells.
+/// A checked mount: every length, diameter, density and modulus positive, finite and within
+/// its physical range (`SEGMENT_RANGES`), every loss factor finite, non-negative and at most
+/// 10, at least one segment in the cell, and between 1 and [`MAX_CELLS`] cells.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mount {
     name: String,
@@ -185,23 +185,60 @@ impl Mount {
     }
 }
 
+/// The physical range of each segment quantity: `(field, lowest, highest, unit)`. Values
+/// outside are typing errors (a diameter of 1e160 m overflows the transfer matrices into
+/// NaN); the bounds are decades beyond any engine mount.
+const SEGMENT_RANGES: [(&str, f64, f64); 4] = [
+    ("length_m", 1e-6, 10.0),
+    ("diameter_m", 1e-6, 10.0),
+    ("material.density_kg_m3", 1.0, 1e5),
+    ("material.youngs_modulus_pa", 1e3, 1e13),
+];
+
+/// A number as people read it: plain unless very large or small.
+fn readable(v: f64) -> String {
+    if v != 0.0 && !(1e-4..1e6).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+/// The largest loss factor accepted.
+const MAX_LOSS_FACTOR: f64 = 10.0;
+
 fn check_segment(s: &Segment) -> Result<(), (&'static str, String)> {
-    let positive = |name: &'static str, value: f64| {
-        if value.is_finite() && value > 0.0 {
-            Ok(())
-        } else {
-            Err((name, format!("must be positive and finite (got {value})")))
+    let values = [
+        s.length_m,
+        s.diameter_m,
+        s.material.density_kg_m3,
+        s.material.youngs_modulus_pa,
+    ];
+    for ((name, lo, hi), value) in SEGMENT_RANGES.into_iter().zip(values) {
+        if !(value.is_finite() && value > 0.0) {
+            return Err((name, format!("must be positive and finite (got {value})")));
         }
-    };
-    positive("length_m", s.length_m)?;
-    positive("diameter_m", s.diameter_m)?;
-    positive("material.density_kg_m3", s.material.density_kg_m3)?;
-    positive("material.youngs_modulus_pa", s.material.youngs_modulus_pa)?;
+        if !(lo..=hi).contains(&value) {
+            return Err((
+                name,
+                format!(
+                    "{} is outside the physical range [{lo:e}, {hi:e}] of a mount segment",
+                    readable(value)
+                ),
+            ));
+        }
+    }
     let eta = s.material.loss_factor;
     if !(eta.is_finite() && eta >= 0.0) {
         return Err((
             "material.loss_factor",
             format!("must be finite and not negative (got {eta})"),
+        ));
+    }
+    if eta > MAX_LOSS_FACTOR {
+        return Err((
+            "material.loss_factor",
+            format!("{eta} is above {MAX_LOSS_FACTOR}, beyond any solid material"),
         ));
     }
     Ok(())
