@@ -273,10 +273,11 @@ fn impossible_constraints_name_the_binding_one() {
     let dir = tempfile::tempdir().expect("a temp dir");
     let text = std::fs::read_to_string(at_root("tests/design/small-spec.json")).expect("spec");
     let mut spec: serde_json::Value = serde_json::from_str(&text).expect("JSON");
-    for p in ["scene"] {
-        let v = spec[p].as_str().expect("a path").replace("../../", "");
-        spec[p] = at_root(&v).display().to_string().into();
-    }
+    let scene = spec["scene"]
+        .as_str()
+        .expect("a path")
+        .replace("../../", "");
+    spec["scene"] = at_root(&scene).display().to_string().into();
     for (_, v) in spec["baselines"]
         .as_object_mut()
         .expect("baselines")

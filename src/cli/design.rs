@@ -131,6 +131,20 @@ fn read_candidates(path: &Path, problem: &DesignProblem) -> Result<Candidates> {
             ),
         ));
     }
+    let dims = crate::design::candidate::dimensions(problem);
+    for (k, (i, e)) in c.starts.iter().enumerate() {
+        if *i != k || e.x.len() != dims || !e.x.iter().all(|v| (0.0..=1.0).contains(v)) {
+            return Err(Error::field(
+                path,
+                format!("starts[{k}]"),
+                format!(
+                    "is not start {k} of this study (index {i}, {} coordinates in [0, 1] expected, {} given)",
+                    dims,
+                    e.x.len()
+                ),
+            ));
+        }
+    }
     Ok(c)
 }
 
