@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The whole test suite, self-sufficient on a fresh machine: builds once in release (the
 # physics tests run real simulations), runs every Rust test, then the checks that read
-# recordings with the Python readers other tools use (installed into a venv under target/).
+# recordings with the Python readers other tools use (installed into a venv under target/),
+# then a short fuzz run of every cargo-fuzz target (MOUNTSIM_SKIP_FUZZ=1 skips it).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -25,4 +26,9 @@ fi
 if [ -f target/test-recordings/standard.rrd ]; then
   "$venv/bin/python" tests/python/check_rrd.py target/test-recordings/standard.rrd \
     --expect-entity transmitted/front_left --min-rows 2000
+fi
+
+# A minute of fuzzing per target (the fuzz project builds its own instrumented copy).
+if [ "${MOUNTSIM_SKIP_FUZZ:-0}" != 1 ]; then
+  bash tests/fuzz/short-run.sh
 fi

@@ -22,7 +22,9 @@ fn scenes() -> Vec<String> {
             .expect("scenes/")
             .filter_map(|e| e.ok())
             .map(|e| e.file_name().to_string_lossy().into_owned())
-            .filter(|n| n.ends_with(".json") && !n.starts_with("compare-"))
+            .filter(|n| {
+                n.ends_with(".json") && !n.starts_with("compare-") && !n.starts_with("design-")
+            })
             .collect();
     v.sort();
     v

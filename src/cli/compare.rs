@@ -58,15 +58,6 @@ struct Scored {
     rpm_band_order_insertion_loss_db: Vec<Vec<f64>>,
 }
 
-fn resolve(base: &Path, file: &str) -> PathBuf {
-    let p = Path::new(file);
-    if p.is_absolute() {
-        p.to_path_buf()
-    } else {
-        base.parent().unwrap_or(Path::new(".")).join(p)
-    }
-}
-
 /// One scene of a comparison: its file, and where it was named (a comparison file's field,
 /// for errors).
 struct Entry {
@@ -111,7 +102,7 @@ fn comparison_entries(args: &CompareArgs) -> Result<(Vec<Entry>, f64)> {
             ));
         }
         let named = |field: String, scene: &str| Entry {
-            path: resolve(path, scene),
+            path: crate::scene::resolve_beside(path, scene),
             named_as: Some((field, path.clone())),
         };
         let reference = named("reference".into(), &file.reference);

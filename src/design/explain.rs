@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::candidate::{first_surge_hz, model_with_mount};
-use super::objective::{adaptive_rpm_grid, resonances, RpmCurve};
+use super::objective::adaptive_rms_m_s2;
 use super::spec::{DesignProblem, Objective};
 use crate::error::Result;
 use crate::linear::LinearModel;
@@ -134,20 +134,20 @@ pub fn dynamics(problem: &DesignProblem, label: &str, mount: &MountFile) -> Resu
             rpm_min,
             rpm_max,
             orders,
-        } => {
-            let grid = adaptive_rpm_grid(
-                *rpm_min,
-                *rpm_max,
-                orders,
-                &resonances(&linear),
-                problem.search.base_step_rpm,
-                problem.search.points_per_half_width,
-            );
-            orders
-                .iter()
-                .map(|&n| RpmCurve::new(&linear, &model, grid.clone(), &[n]).overall_rms_m_s2())
-                .collect()
-        }
+        } => orders
+            .iter()
+            .map(|&n| {
+                adaptive_rms_m_s2(
+                    (*rpm_min, *rpm_max),
+                    orders,
+                    &[n],
+                    &model,
+                    &linear,
+                    problem.search.base_step_rpm,
+                    problem.search.points_per_half_width,
+                )
+            })
+            .collect(),
         Objective::StopBandCoverage { .. } => Vec::new(),
     };
     Ok(MountDynamics {

@@ -151,19 +151,39 @@ pub fn objective_value(
             rpm_min,
             rpm_max,
             orders,
-        } => {
-            let grid = adaptive_rpm_grid(
-                *rpm_min,
-                *rpm_max,
-                orders,
-                &resonances(linear),
-                base_step_rpm,
-                points_per_half_width,
-            );
-            RpmCurve::new(linear, model, grid, orders).overall_rms_m_s2()
-        }
+        } => adaptive_rms_m_s2(
+            (*rpm_min, *rpm_max),
+            orders,
+            orders,
+            model,
+            linear,
+            base_step_rpm,
+            points_per_half_width,
+        ),
         Objective::StopBandCoverage { f_min_hz, f_max_hz } => {
             1.0 - stop_band_coverage(mount, *f_min_hz, *f_max_hz)
         }
     }
+}
+
+/// The transmitted RMS over `rpm_range` of `counted` orders, on the adaptive grid of
+/// `grid_orders` (every excited order, so that the grid is the same whatever is counted).
+pub fn adaptive_rms_m_s2(
+    (rpm_min, rpm_max): (f64, f64),
+    grid_orders: &[f64],
+    counted: &[f64],
+    model: &Model,
+    linear: &LinearModel,
+    base_step_rpm: f64,
+    points_per_half_width: usize,
+) -> f64 {
+    let grid = adaptive_rpm_grid(
+        rpm_min,
+        rpm_max,
+        grid_orders,
+        &resonances(linear),
+        base_step_rpm,
+        points_per_half_width,
+    );
+    RpmCurve::new(linear, model, grid, counted).overall_rms_m_s2()
 }

@@ -270,15 +270,6 @@ pub struct DesignProblem {
     pub search: SearchSpec,
 }
 
-fn resolve(base: &Path, file: &str) -> PathBuf {
-    let p = Path::new(file);
-    if p.is_absolute() {
-        p.to_path_buf()
-    } else {
-        base.parent().unwrap_or(Path::new(".")).join(p)
-    }
-}
-
 /// The most Latin-hypercube samples a spec may ask for.
 pub const MAX_SAMPLES: usize = 100_000;
 
@@ -311,7 +302,7 @@ impl DesignProblem {
             Ok((b[0], b[1]))
         };
 
-        let scene_path = resolve(path, &spec.scene);
+        let scene_path = crate::scene::resolve_beside(path, &spec.scene);
         let (scene_model, scene_text) =
             crate::load_scene(&scene_path).map_err(|e| e.read_as("scene", path))?;
         let scene: SceneFile = crate::scene::parse_json(&scene_path, &scene_text)?;
@@ -320,7 +311,7 @@ impl DesignProblem {
         let mut baselines = Vec::new();
         for (label, file) in &spec.baselines {
             let field = format!("baselines.{label}");
-            let p = resolve(path, file);
+            let p = crate::scene::resolve_beside(path, file);
             read_mount(&p).map_err(|e| e.read_as(&field, path))?;
             let mount: MountFile = read_json(&p).map_err(|e| e.read_as(&field, path))?;
             baselines.push(Baseline {
@@ -384,7 +375,7 @@ impl DesignProblem {
                     (Some(k), None) => positive("constraints.static_stiffness.n_m", k)?,
                     (None, Some(file)) => {
                         let field = "constraints.static_stiffness.of_mount";
-                        read_mount(&resolve(path, file))
+                        read_mount(&crate::scene::resolve_beside(path, file))
                             .map_err(|e| e.read_as(field, path))?
                             .static_stiffness_n_m()
                     }

@@ -1,6 +1,6 @@
 //! `SceneFile` to `Model`: every check that needs only the file, with the field path.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use nalgebra::{Matrix3, SymmetricEigen, Unit, Vector3};
 
@@ -158,7 +158,7 @@ impl Model {
             let field = |f: &str| format!("mounts[{i}].{f}");
             let mount_file = match (&spec.mount_file, &spec.mount) {
                 (Some(file), None) => {
-                    let mount_path = resolve(path, file);
+                    let mount_path = crate::scene::resolve_beside(path, file);
                     if same_file(&mount_path, path) {
                         return Err(ctx.err(
                             field("mount_file"),
@@ -492,15 +492,6 @@ fn check_body(ctx: &Ctx, field: &str, body: &Body) -> Result<()> {
 fn max_excitation_hz(rotors: &[Rotor], speed: &SpeedProfile) -> f64 {
     let max_order = rotors.iter().map(|r| r.order).fold(0.0, f64::max);
     max_order * speed.max_omega_rad_s() / std::f64::consts::TAU
-}
-
-fn resolve(scene_path: &Path, file: &str) -> PathBuf {
-    let p = Path::new(file);
-    if p.is_absolute() {
-        p.to_path_buf()
-    } else {
-        scene_path.parent().unwrap_or(Path::new(".")).join(p)
-    }
 }
 
 fn same_file(a: &Path, b: &Path) -> bool {

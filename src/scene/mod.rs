@@ -11,3 +11,13 @@ pub use scene_file::{
     BodySpec, GroundSpec, InertiaSpec, LumpEntry, LumpingSpec, MountPlacementSpec, ReceiverSpec,
     RotorSpec, SceneFile, SpeedSpec, TimeSpec,
 };
+
+/// A path named in a file, resolved against that file's folder (absolute paths are kept).
+pub fn resolve_beside(file: &std::path::Path, named: &str) -> std::path::PathBuf {
+    let p = std::path::Path::new(named);
+    if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        file.parent().unwrap_or(std::path::Path::new(".")).join(p)
+    }
+}
