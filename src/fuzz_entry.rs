@@ -220,7 +220,7 @@ pub fn scene_file(bytes: &[u8]) {
 }
 
 /// Feeds `bytes`, as text, to every free-text argument parser of the command line:
-/// `--rpm-range`, `--damping`, `--end` and `--rerun`. Never panics.
+/// `--rpm-range`, `--damping`, `--end`, `--rerun` and `--shard`. Never panics.
 pub fn cli_free_text(bytes: &[u8]) {
     let Ok(text) = std::str::from_utf8(bytes) else {
         return;
@@ -252,6 +252,14 @@ pub fn cli_free_text(bytes: &[u8]) {
     match RerunTarget::parse(text) {
         Ok(target) => {
             black_box(target);
+        }
+        Err(e) => {
+            black_box(e.to_string());
+        }
+    }
+    match crate::design::Shard::parse(text) {
+        Ok(shard) => {
+            black_box((0..4).map(|i| shard.owns(i)).count());
         }
         Err(e) => {
             black_box(e.to_string());
