@@ -259,7 +259,7 @@ pub fn cli_free_text(bytes: &[u8]) {
     }
     match crate::design::Shard::parse(text) {
         Ok(shard) => {
-            black_box((0..4).map(|i| shard.owns(i)).count());
+            black_box((0..4).filter(|&i| shard.owns(i)).count());
         }
         Err(e) => {
             black_box(e.to_string());

@@ -37,7 +37,9 @@ const FONT_CANDIDATES: [&str; 4] = [
     "/usr/share/fonts/dejavu/DejaVuSans.ttf",
 ];
 
-fn ensure_font() -> Result<(), String> {
+/// Registers the first TrueType font found (MOUNTSIM_FONT, then the usual system paths) as
+/// `sans-serif`, once per process.
+pub(crate) fn ensure_font() -> Result<(), String> {
     static FONT: OnceLock<Result<(), String>> = OnceLock::new();
     FONT.get_or_init(|| {
         let mut candidates: Vec<String> = Vec::new();
