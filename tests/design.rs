@@ -266,39 +266,111 @@ fn a_study_in_three_shards_merges_into_the_unsharded_one() {
     assert_eq!(best(&[]), best(&["--candidates", &merged]));
 }
 
-/// A spec whose constraints no design can meet says so, and names the constraint that
-/// binds.
-#[test]
-fn impossible_constraints_name_the_binding_one() {
-    let dir = tempfile::tempdir().expect("a temp dir");
+/// The small test spec with its paths made absolute, so that a changed copy can live in a
+/// temporary folder.
+fn small_spec() -> serde_json::Value {
     let text = std::fs::read_to_string(at_root("tests/design/small-spec.json")).expect("spec");
     let mut spec: serde_json::Value = serde_json::from_str(&text).expect("JSON");
-    let scene = spec["scene"]
-        .as_str()
-        .expect("a path")
-        .replace("../../", "");
-    spec["scene"] = at_root(&scene).display().to_string().into();
+    let absolute = |v: &serde_json::Value| -> serde_json::Value {
+        let p = v.as_str().expect("a path").replace("../../", "");
+        at_root(&p).display().to_string().into()
+    };
+    spec["scene"] = absolute(&spec["scene"]);
     for (_, v) in spec["baselines"]
         .as_object_mut()
         .expect("baselines")
         .iter_mut()
     {
-        *v = at_root(&v.as_str().expect("a path").replace("../../", ""))
-            .display()
-            .to_string()
-            .into();
+        *v = absolute(v);
     }
     spec["constraints"]["static_stiffness"]["of_mount"] =
-        at_root("scenes/mounts/plain-rubber.json")
-            .display()
-            .to_string()
-            .into();
+        absolute(&spec["constraints"]["static_stiffness"]["of_mount"]);
+    spec
+}
+
+fn write_spec(dir: &Path, name: &str, spec: &serde_json::Value) -> String {
+    let path = dir.join(name);
+    std::fs::write(&path, serde_json::to_string_pretty(spec).expect("JSON")).expect("write");
+    path.display().to_string()
+}
+
+/// `refine: 0` refines nothing: the candidates are exactly the starts.
+#[test]
+fn refine_zero_refines_nothing() {
+    let dir = tempfile::tempdir().expect("a temp dir");
+    let mut spec = small_spec();
+    spec["search"]["refine"] = 0.into();
+    let path = write_spec(dir.path(), "no-refine.json", &spec);
+    let o = mountsim(&["design", &path, "--json", "--quiet"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON");
+    let candidates = v["candidates"].as_array().expect("candidates");
+    assert_eq!(candidates.len(), 12);
+    assert!(candidates.iter().all(|c| c["origin"]
+        .as_str()
+        .is_some_and(|o| o.starts_with("start "))));
+}
+
+/// A baseline that defines its own material is evaluated with it: a rubber twice as stiff
+/// (same file otherwise) has twice the static stiffness in the report. And `--scene-out`
+/// writes a scene that loads, with the design as its mounts.
+#[test]
+fn baselines_keep_their_materials_and_the_written_scene_loads() {
+    let dir = tempfile::tempdir().expect("a temp dir");
+    let stiff = serde_json::json!({
+        "materials": { "rubber": { "based_on": "rubber", "youngs_modulus_pa": 4.9e6 } },
+        "cell": [ { "material": "rubber", "diameter_m": 0.043, "length_m": 0.075 } ],
+        "cells": 1
+    });
+    let stiff_path = dir.path().join("stiff-rubber.json");
+    std::fs::write(&stiff_path, stiff.to_string()).expect("write");
+    let mut spec = small_spec();
+    spec["baselines"]["stiff rubber"] = stiff_path.display().to_string().into();
+    let path = write_spec(dir.path(), "with-stiff.json", &spec);
+    let mount_out = dir.path().join("best.json").display().to_string();
+    let scene_out = dir.path().join("best-scene.json");
+    let o = mountsim(&[
+        "design",
+        &path,
+        "--json",
+        "--quiet",
+        "--out",
+        &mount_out,
+        "--scene-out",
+        &scene_out.display().to_string(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON");
+    let k_of = |label: &str| {
+        v["baselines"]
+            .as_array()
+            .expect("baselines")
+            .iter()
+            .find(|b| b["origin"] == label)
+            .and_then(|b| b["properties"]["static_stiffness_n_m"].as_f64())
+            .unwrap_or_else(|| panic!("no stiffness for {label}"))
+    };
+    let ratio = k_of("stiff rubber") / k_of("plain rubber");
+    assert!((ratio - 2.0).abs() < 1e-9, "{ratio}");
+    let (model, _) = mountsim::load_scene(&scene_out).expect("the written scene loads");
+    let written: MountFile = read_json(Path::new(&mount_out)).expect("the design");
+    assert!(model
+        .mounts
+        .iter()
+        .all(|m| m.mount.cells() == written.cells && m.source == "best"));
+}
+
+/// A spec whose constraints no design can meet says so, and names the constraint that
+/// binds.
+#[test]
+fn impossible_constraints_name_the_binding_one() {
+    let dir = tempfile::tempdir().expect("a temp dir");
+    let mut spec = small_spec();
     // A strain cap of 1 % needs a rubber diameter of about 124 mm at this load; the bounds
     // allow 60.
     spec["constraints"]["max_static_strain"] = 0.01.into();
-    let path = dir.path().join("impossible.json");
-    std::fs::write(&path, serde_json::to_string_pretty(&spec).expect("JSON")).expect("write");
-    let o = mountsim(&["design", &path.display().to_string(), "--quiet"]);
+    let path = write_spec(dir.path(), "impossible.json", &spec);
+    let o = mountsim(&["design", &path, "--quiet"]);
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("constraints.max_static_strain"), "{stderr}");

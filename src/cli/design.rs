@@ -10,7 +10,7 @@ use serde::Serialize;
 use super::output::{outln, OutputFile};
 use crate::design::candidate::{binding, model_with_mount, variables_at_bounds};
 use crate::design::explain::{comparison, dynamics, order_ranges, MountDynamics, OrderRange};
-use crate::design::search::binding_when_infeasible;
+use crate::design::search::{binding_when_infeasible, most_common_error};
 use crate::design::{
     evaluate_baselines, evaluate_starts, merge, rank, read_design_spec, refine, refinement_starts,
     uniform_rpm_grid, Candidates, DesignProblem, Evaluation, Objective, RpmCurve, Shard,
@@ -115,6 +115,16 @@ fn read_candidates(path: &Path, problem: &DesignProblem) -> Result<Candidates> {
             format!(
                 "these starts were evaluated for another spec than {}",
                 problem.spec_path.display()
+            ),
+        ));
+    }
+    if c.samples != problem.search.samples {
+        return Err(Error::field(
+            path,
+            "samples",
+            format!(
+                "{} starts, but the study has {}",
+                c.samples, problem.search.samples
             ),
         ));
     }
@@ -318,17 +328,32 @@ pub fn run(args: &DesignArgs) -> Result<()> {
         .filter(|(_, e)| e.is_feasible())
         .count();
     if feasible == 0 {
-        let reason = match binding_when_infeasible(&candidates) {
-            Some((constraint, n, least)) => format!(
-                "no start of {} meets the constraints; the binding one is {constraint}: {n} starts break it, the closest by {:.1} %",
-                candidates.starts.len(),
-                100.0 * least
+        let n = candidates.starts.len();
+        let evaluated = candidates
+            .starts
+            .iter()
+            .filter(|(_, e)| e.error.is_none())
+            .count();
+        let (field, reason) = match (
+            binding_when_infeasible(&candidates),
+            most_common_error(&candidates),
+        ) {
+            (Some((constraint, broken, least)), _) if evaluated > 0 => (
+                constraint.clone(),
+                format!(
+                    "no start of {n} meets the constraints; the binding one is {constraint}: {broken} of the {evaluated} evaluated starts break it, the closest by {:.1} %",
+                    100.0 * least
+                ),
             ),
-            None => "no start could be evaluated".into(),
+            (_, Some((error, count))) => (
+                "cell".to_string(),
+                format!("no start of {n} could be evaluated; {count} failed with: {error}"),
+            ),
+            _ => (
+                "constraints".to_string(),
+                format!("no start of {n} meets the constraints"),
+            ),
         };
-        let field = binding_when_infeasible(&candidates)
-            .map(|(c, _, _)| c)
-            .unwrap_or_else(|| "constraints".into());
         return Err(Error::field(&problem.spec_path, field, reason));
     }
 
@@ -379,35 +404,51 @@ pub fn run(args: &DesignArgs) -> Result<()> {
     // How it wins.
     let ranges = order_ranges(&problem);
     let mut dyn_all = vec![dynamics(&problem, "best design", &best_file)?];
+    let mut baseline_dynamics = Vec::new();
     for b in &problem.baselines {
-        dyn_all.push(dynamics(&problem, &b.label, &b.mount)?);
+        match dynamics(&problem, &b.label, &b.mount) {
+            Ok(d) => {
+                baseline_dynamics.push(Some(dyn_all.len()));
+                dyn_all.push(d);
+            }
+            Err(_) => baseline_dynamics.push(None),
+        }
     }
     let mut explanation = Vec::new();
     let mut beats_all = true;
     for (i, (b, e)) in problem.baselines.iter().zip(&baselines).enumerate() {
         let value = final_value(e.objective, baseline_confirmed[i]);
-        if let (Some(v), Some(best_v)) = (value, best_value) {
-            let beats = best_v < v;
-            beats_all &= beats;
-            let verdict = match problem.objective {
-                Objective::TransmittedRms { .. } => format!(
-                    "against {}: {:.2} dB {} ({:.5e} against {:.5e} m/s^2)",
-                    b.label,
-                    20.0 * (v / best_v).log10(),
-                    if beats { "better" } else { "worse" },
-                    best_v,
-                    v
-                ),
-                Objective::StopBandCoverage { .. } => format!(
-                    "against {}: coverage {:.1} % against {:.1} %",
-                    b.label,
-                    100.0 * (1.0 - best_v),
-                    100.0 * (1.0 - v)
-                ),
-            };
-            explanation.push(verdict);
+        let (Some(v), Some(best_v)) = (value, best_value) else {
+            beats_all = false;
+            explanation.push(format!(
+                "against {}: not compared, it could not be evaluated ({})",
+                b.label,
+                e.error.as_deref().unwrap_or("no objective")
+            ));
+            continue;
+        };
+        let beats = best_v < v;
+        beats_all &= beats;
+        let verdict = match problem.objective {
+            Objective::TransmittedRms { .. } => format!(
+                "against {}: {:.2} dB {} ({:.5e} against {:.5e} m/s^2)",
+                b.label,
+                20.0 * (v / best_v).log10(),
+                if beats { "better" } else { "worse" },
+                best_v,
+                v
+            ),
+            Objective::StopBandCoverage { .. } => format!(
+                "against {}: coverage {:.1} % against {:.1} %",
+                b.label,
+                100.0 * (1.0 - best_v),
+                100.0 * (1.0 - v)
+            ),
+        };
+        explanation.push(verdict);
+        if let Some(k) = baseline_dynamics[i] {
             explanation.extend(
-                comparison(&ranges, &dyn_all[0], &dyn_all[i + 1])
+                comparison(&ranges, &dyn_all[0], &dyn_all[k])
                     .into_iter()
                     .map(|s| format!("  {s}")),
             );
@@ -461,12 +502,28 @@ pub fn run(args: &DesignArgs) -> Result<()> {
                 (x / scale).floor() * scale
             };
             if scene.time.dt_s > 0.9 * body_dt {
-                scene.time.dt_s = two_digits_down(0.9 * body_dt);
+                // A whole number of steps per recorded sample.
+                let per_sample = (1.0 / (scene.time.record_rate_hz * 0.9 * body_dt)).ceil();
+                scene.time.dt_s = 1.0 / (scene.time.record_rate_hz * per_sample);
             }
             if scene.time.chain_substep_max_s > 0.9 * chain_dt {
                 scene.time.chain_substep_max_s = two_digits_down(0.9 * chain_dt);
             }
-            let written = write_json(scene_out, &scene)?;
+            // The scene must load as written (its mount file is in place by now).
+            let check_path = scene_out.partial_path().to_path_buf();
+            let text = serde_json::to_string_pretty(&scene).map_err(|e| Error::Write {
+                path: check_path.clone(),
+                reason: e.to_string(),
+            })?;
+            std::fs::write(&check_path, text + "\n").map_err(|e| Error::Write {
+                path: check_path.clone(),
+                reason: e.to_string(),
+            })?;
+            crate::load_scene(&check_path).map_err(|e| Error::Write {
+                path: target.to_path_buf(),
+                reason: format!("the scene written does not load: {e}"),
+            })?;
+            let written = scene_out.commit()?;
             eprintln!("wrote {}", written.display());
         }
     }
@@ -486,7 +543,14 @@ pub fn run(args: &DesignArgs) -> Result<()> {
             .collect();
         plot::curves(
             file.partial_path(),
-            "Transmitted acceleration RMS (steady solve), every order counted",
+            &match &problem.objective {
+                Objective::TransmittedRms { orders, .. } => {
+                    format!("Transmitted acceleration RMS (steady solve), orders {orders:?}")
+                }
+                Objective::StopBandCoverage { .. } => {
+                    "Transmitted acceleration RMS (steady solve)".to_string()
+                }
+            },
             "crank speed (rpm)",
             "transmitted RMS (dB re 1 m/s^2)",
             &series,

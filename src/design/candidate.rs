@@ -337,7 +337,8 @@ pub fn violations(c: &Constraints, p: &Properties) -> Vec<Violation> {
     above("max_diameter_m", p.max_diameter_m, c.max_diameter_m);
     if let Some((target, rtol)) = c.static_stiffness {
         let off = (p.static_stiffness_n_m / target - 1.0).abs();
-        if off > rtol {
+        // A solved length meets the target to rounding, summed in another order.
+        if off > rtol + 1e-9 {
             out.push(Violation {
                 constraint: "constraints.static_stiffness".into(),
                 value: p.static_stiffness_n_m,

@@ -189,6 +189,11 @@ pub fn comparison(
             let below = list(&|r| r.f_max_hz < f);
             let inside = list(&|r| f >= r.f_min_hz && f <= r.f_max_hz);
             let mut parts = Vec::new();
+            if ranges.iter().all(|r| f < r.f_min_hz) {
+                parts.push("below every order".to_string());
+            } else if below.is_empty() && inside.is_empty() {
+                parts.push("between the orders' ranges".to_string());
+            }
             if !below.is_empty() {
                 parts.push(format!("above all of order(s) {below}"));
             }
@@ -208,7 +213,7 @@ pub fn comparison(
     ));
     let count = |d: &MountDynamics| surge_modes(d).count();
     out.push(format!(
-        "surge modes of the scene inside the orders' ranges: {} {}, {} {}",
+        "surge modes of the scene (every mount's) inside the orders' ranges: {} {}, {} {}",
         best.label,
         count(best),
         other.label,
@@ -229,9 +234,13 @@ pub fn comparison(
     for (i, r) in ranges.iter().enumerate() {
         let (a, b) = (best.order_coverage[i], other.order_coverage[i]);
         if a > 0.0 || b > 0.0 {
+            let what = if r.order == 0.0 {
+                "the band".to_string()
+            } else {
+                format!("order {}", r.order)
+            };
             out.push(format!(
-                "order {} ({:.0}-{:.0} Hz) inside a stop band: {} {:.0} %, {} {:.0} %",
-                r.order,
+                "{what} ({:.0}-{:.0} Hz) inside a stop band: {} {:.0} %, {} {:.0} %",
                 r.f_min_hz,
                 r.f_max_hz,
                 best.label,

@@ -127,7 +127,11 @@ impl RpmCurve {
 }
 
 /// The fraction of `[f_min_hz, f_max_hz]` covered by the undamped cell's stop bands.
+/// A single cell is no lattice and covers nothing.
 pub fn stop_band_coverage(mount: &Mount, f_min_hz: f64, f_max_hz: f64) -> f64 {
+    if mount.cells() < 2 {
+        return 0.0;
+    }
     let cell = mount.continuum_cell(Damping::None);
     let covered: f64 = stop_bands(&cell, f_min_hz, f_max_hz)
         .iter()

@@ -63,17 +63,38 @@ impl Evaluation {
     }
 }
 
-/// Evaluates a mount in the problem's scene. `always_objective`: evaluate the objective of
+/// Evaluates a design in the problem's scene. `always_objective`: evaluate the objective of
 /// an infeasible candidate too (the refinement's penalty needs it).
 pub fn evaluate_mount(
     problem: &DesignProblem,
     origin: String,
     x: Vec<f64>,
     design: Design,
+    violations_in: Vec<Violation>,
+    always_objective: bool,
+) -> Evaluation {
+    let file = design.mount_file("");
+    evaluate_file(
+        problem,
+        origin,
+        x,
+        design,
+        &file,
+        violations_in,
+        always_objective,
+    )
+}
+
+/// Evaluates a mount file (which may define its own materials) whose cell is `design`.
+pub fn evaluate_file(
+    problem: &DesignProblem,
+    origin: String,
+    x: Vec<f64>,
+    design: Design,
+    file: &MountFile,
     mut violations_in: Vec<Violation>,
     always_objective: bool,
 ) -> Evaluation {
-    let file: MountFile = design.mount_file("");
     let failed = |error: String, violations: Vec<Violation>| Evaluation {
         origin: origin.clone(),
         x: x.clone(),
@@ -83,7 +104,7 @@ pub fn evaluate_mount(
         objective: None,
         error: Some(error),
     };
-    let (mount, model) = match model_with_mount(problem, &file) {
+    let (mount, model) = match model_with_mount(problem, file) {
         Ok(v) => v,
         Err(e) => return failed(e.to_string(), violations_in),
     };
@@ -94,14 +115,24 @@ pub fn evaluate_mount(
     };
     violations_in.extend(violations(&problem.constraints, &props));
     let objective = if violations_in.is_empty() || always_objective {
-        Some(objective_value(
+        let value = objective_value(
             &problem.objective,
             &mount,
             &model,
             &linear,
             problem.search.base_step_rpm,
             problem.search.points_per_half_width,
-        ))
+        );
+        if !value.is_finite() {
+            return Evaluation {
+                properties: Some(props),
+                ..failed(
+                    format!("the objective is not finite ({value})"),
+                    violations_in,
+                )
+            };
+        }
+        Some(value)
     } else {
         None
     };
@@ -232,6 +263,13 @@ pub fn merge(parts: Vec<(String, Candidates)>) -> Result<Candidates> {
         return Err(Error::argument("merge", "no shard files given"));
     };
     let (spec, samples, count) = (first.spec.clone(), first.samples, first.shard_count);
+    if count == 0 || count > samples.max(1) {
+        return Err(Error::field(
+            first_name,
+            "shard_count",
+            format!("must lie in 1..={samples} (the number of starts), got {count}"),
+        ));
+    }
     let mut seen = vec![None::<String>; count];
     let mut starts = Vec::new();
     for (name, part) in &parts {
@@ -299,12 +337,11 @@ pub fn merge(parts: Vec<(String, Candidates)>) -> Result<Candidates> {
         ));
     }
     starts.sort_by_key(|(i, _)| *i);
-    let expected = samples;
-    if starts.len() != expected {
+    if starts.len() != samples || starts.iter().enumerate().any(|(k, (i, _))| *i != k) {
         return Err(Error::argument(
             "merge",
             format!(
-                "the shards hold {} starts, not the {expected} of the study",
+                "the shards do not hold each of the study's {samples} starts exactly once ({} records)",
                 starts.len()
             ),
         ));
@@ -348,7 +385,9 @@ impl CostFunction for Refinement<'_> {
         let Some(objective) = e.objective else {
             return Ok(1e6 + outside);
         };
-        Ok(objective.max(1e-300).ln() + PENALTY * (e.total_excess() + outside))
+        // The epsilon keeps a perfect stop-band coverage (objective 0) from outweighing any
+        // constraint excess.
+        Ok((objective + 1e-6).ln() + PENALTY * (e.total_excess() + outside))
     }
 }
 
@@ -391,6 +430,9 @@ fn refine_one(problem: &DesignProblem, origin: usize, start: &[f64]) -> Option<E
 /// The starts to refine: the best feasible start of each distinct cell count and material
 /// choice, the `count` best of those.
 pub fn refinement_starts(candidates: &Candidates, count: usize) -> Vec<(usize, Vec<f64>)> {
+    if count == 0 {
+        return Vec::new();
+    }
     let mut feasible: Vec<&(usize, Evaluation)> = candidates
         .starts
         .iter()
@@ -446,11 +488,12 @@ pub fn evaluate_baselines(problem: &DesignProblem) -> Vec<Evaluation> {
                 cells: b.mount.cells,
                 cell: b.mount.cell.clone(),
             };
-            let mut e = evaluate_mount(
+            let mut e = evaluate_file(
                 problem,
                 b.label.clone(),
                 Vec::new(),
                 design,
+                &b.mount,
                 Vec::new(),
                 true,
             );
@@ -463,20 +506,21 @@ pub fn evaluate_baselines(problem: &DesignProblem) -> Vec<Evaluation> {
         .collect()
 }
 
+/// A total order of rank keys (feasibility class, then value by `total_cmp`).
+fn compare_keys(a: (u8, f64), b: (u8, f64)) -> std::cmp::Ordering {
+    a.0.cmp(&b.0).then(a.1.total_cmp(&b.1))
+}
+
 /// Sorts evaluations best first.
 pub fn rank(evaluations: &mut [Evaluation]) {
-    evaluations.sort_by(|a, b| {
-        a.rank_key()
-            .partial_cmp(&b.rank_key())
-            .unwrap_or(std::cmp::Ordering::Equal)
-    });
+    evaluations.sort_by(|a, b| compare_keys(a.rank_key(), b.rank_key()));
 }
 
 /// The constraint that binds when no start is feasible: the one the fewest starts meet,
 /// and the least excess any start has on it.
 pub fn binding_when_infeasible(candidates: &Candidates) -> Option<(String, usize, f64)> {
     let mut counts: std::collections::BTreeMap<String, (usize, f64)> = Default::default();
-    for (_, e) in &candidates.starts {
+    for (_, e) in candidates.starts.iter().filter(|(_, e)| e.error.is_none()) {
         for v in &e.violations {
             let entry = counts
                 .entry(v.constraint.clone())
@@ -489,4 +533,18 @@ pub fn binding_when_infeasible(candidates: &Candidates) -> Option<(String, usize
         .into_iter()
         .max_by_key(|(_, (n, _))| *n)
         .map(|(c, (n, least))| (c, n, least))
+}
+
+/// The most common reason a start could not be evaluated, and how many starts it stopped.
+pub fn most_common_error(candidates: &Candidates) -> Option<(String, usize)> {
+    let mut counts: std::collections::BTreeMap<&str, usize> = Default::default();
+    for (_, e) in &candidates.starts {
+        if let Some(err) = &e.error {
+            *counts.entry(err.as_str()).or_default() += 1;
+        }
+    }
+    counts
+        .into_iter()
+        .max_by_key(|(_, n)| *n)
+        .map(|(e, n)| (e.to_string(), n))
 }

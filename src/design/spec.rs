@@ -293,6 +293,16 @@ impl DesignProblem {
         let bounds = |field: &str, b: [f64; 2]| -> Result<(f64, f64)> {
             positive(&format!("{field}[0]"), b[0])?;
             positive(&format!("{field}[1]"), b[1])?;
+            if field.ends_with("length_m") || field.ends_with("diameter_m") {
+                for (k, v) in b.iter().enumerate() {
+                    if !(1e-6..=10.0).contains(v) {
+                        return Err(err(
+                            &format!("{field}[{k}]"),
+                            format!("{v} m is outside the physical range [1e-6, 10] m of a mount segment"),
+                        ));
+                    }
+                }
+            }
             if b[0] > b[1] {
                 return Err(err(
                     field,
@@ -456,6 +466,15 @@ impl DesignProblem {
                     return Err(err(
                         "scene",
                         "the scene has no rotor, so nothing is transmitted".into(),
+                    ));
+                }
+                if matches!(scene.receiver, crate::scene::ReceiverSpec::Fixed { .. }) {
+                    return Err(err(
+                        "objective.transmitted_rms",
+                        format!(
+                            "{}: the receiver is fixed, so its transmitted acceleration is zero for every design; give the scene a receiver body",
+                            scene_path.display()
+                        ),
                     ));
                 }
                 Objective::TransmittedRms {
