@@ -10,6 +10,7 @@ use serde::Serialize;
 use super::output::{outln, OutputFile};
 use crate::design::candidate::{binding, model_with_mount, variables_at_bounds};
 use crate::design::explain::{comparison, dynamics, order_ranges, MountDynamics, OrderRange};
+use crate::design::objective::{adaptive_rpm_grid, resonances};
 use crate::design::search::{binding_when_infeasible, most_common_error};
 use crate::design::{
     evaluate_baselines, evaluate_starts, merge, rank, read_design_spec, refine, refinement_starts,
@@ -170,7 +171,19 @@ fn confirmed_curve(problem: &DesignProblem, mount: &MountFile) -> Result<Option<
     };
     let (_, model) = model_with_mount(problem, mount)?;
     let linear = LinearModel::assemble(&model);
-    let grid = uniform_rpm_grid(*rpm_min, *rpm_max, problem.search.confirm_step_rpm);
+    // The fine uniform grid, with the adaptive points added: a crossing narrower than the
+    // uniform step is still resolved.
+    let mut grid = uniform_rpm_grid(*rpm_min, *rpm_max, problem.search.confirm_step_rpm);
+    grid.extend(adaptive_rpm_grid(
+        *rpm_min,
+        *rpm_max,
+        orders,
+        &resonances(&linear),
+        problem.search.confirm_step_rpm,
+        problem.search.points_per_half_width,
+    ));
+    grid.sort_by(f64::total_cmp);
+    grid.dedup();
     Ok(Some(RpmCurve::new(&linear, &model, grid, orders)))
 }
 

@@ -140,6 +140,27 @@ pub fn check_applies(
             ),
         ));
     }
+    let durations = std::iter::once((model.time.duration_s, model.time.metrics_from_s))
+        .chain(model.time.test_window_s);
+    let matches = |(d, from): (f64, f64)| {
+        (d - baseline.duration_s).abs() <= 1e-9 * d
+            && (from - baseline.metrics_from_s).abs() <= 1e-9 * d.max(1.0)
+    };
+    if !durations.clone().any(matches) {
+        let listed: Vec<String> = durations
+            .map(|(d, f)| format!("{d} s from {f} s"))
+            .collect();
+        return Err(Error::field(
+            baseline_path,
+            "duration_s",
+            format!(
+                "{} s from {} s is neither of the runs {name} defines ({})",
+                baseline.duration_s,
+                baseline.metrics_from_s,
+                listed.join(", ")
+            ),
+        ));
+    }
     let names = metric_names(model);
     if let Some(missing) = baseline.metrics.keys().find(|k| !names.contains(*k)) {
         return Err(Error::field(
