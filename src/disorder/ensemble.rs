@@ -8,8 +8,8 @@ use super::localisation::{rescale_by_power_of_two, scaled, BatchPlan, ChainStart
 use super::sampling::{Disorder, DisorderError, Realisation};
 use crate::mount::Mount;
 use crate::tmm::{
-    omega_rad_s, propagation_constant, transmissibility, Damping, EndCondition, PeriodicCell,
-    Segment, TransferMatrix, TransmissibilityKind, C64,
+    omega_rad_s, propagation_constant, sin_cos, transmissibility, Damping, EndCondition,
+    PeriodicCell, Segment, TransferMatrix, TransmissibilityKind, C64,
 };
 
 /// A linear frequency grid, both ends included: `f_i = f_min + (f_max - f_min) i / (n - 1)`.
@@ -269,23 +269,6 @@ pub fn ensemble(
         chain_cells: plan.cells(),
         batches: plan.batches(),
     })
-}
-
-/// `(sin z, cos z)` of a complex `z = x + i y`, as `tmm` evaluates them (the same operations,
-/// so that a recurrence seed equals the direct evaluation bit for bit).
-#[inline]
-fn sin_cos(z: C64) -> (C64, C64) {
-    let (sx, cx) = z.re.sin_cos();
-    let (shy, chy) = if z.im.abs() < 1e-3 {
-        let y2 = z.im * z.im;
-        (
-            z.im * (1.0 + y2 / 6.0 * (1.0 + y2 / 20.0)),
-            1.0 + y2 / 2.0 * (1.0 + y2 / 12.0),
-        )
-    } else {
-        (z.im.sinh(), z.im.cosh())
-    };
-    (C64::new(sx * chy, cx * shy), C64::new(cx * chy, -sx * shy))
 }
 
 /// A rotation of `(sin x, cos x)` by an angle `h`: `(sin h, cos h)`.

@@ -147,7 +147,7 @@ impl PreparedSegment {
 
 /// `(sin z, cos z)` of a complex `z = x + i y`, sharing the four real transcendentals.
 #[inline]
-fn sin_cos(z: C64) -> (C64, C64) {
+pub(crate) fn sin_cos(z: C64) -> (C64, C64) {
     let (sx, cx) = z.re.sin_cos();
     let (shy, chy) = if z.im.abs() < 1e-3 {
         // Short series: exact to rounding for small |y|, cheaper than two exponentials.

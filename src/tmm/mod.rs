@@ -40,6 +40,7 @@ pub use bands::{
     band_structure_into, propagation_constant, stop_bands, PropagationConstant, StopBand,
 };
 pub use frf::{transmissibility, EndCondition, TransmissibilityKind};
+pub(crate) use matrix::sin_cos;
 pub use matrix::{point_mass, spring, Damping, PreparedSegment, Segment, TransferMatrix, C64};
 
 /// Something that repeats: a cell whose transfer matrix can be evaluated at any frequency,
