@@ -17,7 +17,8 @@
 //! resonance. The grid ([`objective::adaptive_rpm_grid`]) therefore adds, around each
 //! crossing `rpm_r = 60 f / n` of each mode `(f, zeta)` and order `n`, points at a quarter
 //! (by default) of the half-power half-width `zeta rpm_r` over `+- 4` half-widths; the
-//! winner is confirmed on a uniform grid far finer than any of those widths. The alternative
+//! winner is confirmed on a fine uniform grid with the same resonance points added, so that a
+//! crossing narrower than its step is still resolved. The alternative
 //! objective is the fraction of a frequency band covered by the undamped cell's stop bands.
 //!
 //! # Search
