@@ -192,7 +192,7 @@ fn the_first_surge_of_a_plain_rod_is_c_over_2l() {
     assert!((f / expected - 1.0).abs() < 1e-9, "{f} against {expected}");
 }
 
-/// A study run in 3 shards and merged equals the unsharded study, byte for byte, and a
+/// A study run in 3 shards and merged holds the same spec and starts as the unsharded study, and a
 /// design run from the merged starts finds the same best design as one that evaluates them
 /// itself.
 #[test]

@@ -11,7 +11,7 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::f64::consts::TAU;
 use std::path::Path;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use mountsim::record::rerun::{RerunOptions, RerunRecorder, FLUSH_ROWS, POSE_DECIMATION};
 use mountsim::record::{BodySample, ChainInfo, MountSample, Recorder, RunInfo, RunOutcome, Sample};
@@ -340,7 +340,7 @@ fn cost_per_10000_samples() {
 }
 
 #[test]
-fn connect_to_an_unreachable_viewer_finishes_without_hanging() {
+fn connect_to_an_unreachable_viewer_fails_at_once_without_hanging() {
     let error = RerunRecorder::connect(
         Some("rerun+http://127.0.0.1:1/not-proxy"),
         RerunOptions::default(),
@@ -348,18 +348,20 @@ fn connect_to_an_unreachable_viewer_finishes_without_hanging() {
     .expect_err("not a /proxy url");
     assert!(error.to_string().contains("<rerun "), "{error}");
 
-    // Nothing listens on port 1: the stream is created (it connects lazily), and finishing
-    // must neither hang nor panic.
+    // Nothing listens on port 1: Rerun's client would retry for ever and block the logging
+    // once its queue is full, so the recorder asks first and refuses within its timeout.
     let started = Instant::now();
-    let mut recorder =
-        RerunRecorder::connect(Some("127.0.0.1:1"), RerunOptions::default()).expect("connect");
-    recorder.start(&run_info()).expect("start");
-    feed(&mut recorder, 50);
-    let finished = recorder.finish(&RunOutcome::Interrupted { time_s: 0.005 });
-    let error = finished.expect_err("nothing listens");
-    assert!(error.to_string().contains("127.0.0.1:1"), "{error}");
-    assert!(started.elapsed().as_secs() < 60, "{:?}", started.elapsed());
-    recorder
-        .finish(&RunOutcome::Interrupted { time_s: 0.005 })
-        .expect("second finish");
+    let error = RerunRecorder::connect(Some("127.0.0.1:1"), RerunOptions::default())
+        .expect_err("nothing listens");
+    assert!(
+        error
+            .to_string()
+            .contains("no viewer is listening at 127.0.0.1:1"),
+        "{error}"
+    );
+    let waited = started.elapsed();
+    assert!(
+        waited < mountsim::record::rerun::VIEWER_CONNECT_TIMEOUT + Duration::from_secs(1),
+        "{waited:?}"
+    );
 }

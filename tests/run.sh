@@ -21,12 +21,24 @@ venv=target/pyenv
 if [ ! -x "$venv/bin/python" ]; then
   python3 -m venv "$venv"
 fi
-"$venv/bin/pip" install --quiet --disable-pip-version-check mcap==1.6.0 rerun-sdk==0.36.3
+"$venv/bin/pip" install --quiet --disable-pip-version-check mcap==1.6.0 rerun-sdk==0.36.3 pyyaml==6.0.3
 "$venv/bin/python" tests/python/check_mcap.py target/test-recordings/standard.mcap --expect-mounts 4
 if [ -f target/test-recordings/standard.rrd ]; then
   "$venv/bin/python" tests/python/check_rrd.py target/test-recordings/standard.rrd \
     --expect-entity transmitted/front_left --min-rows 2000
 fi
+
+# A Rerun viewer killed during a streamed run (the fault catalogue's part that needs a
+# viewer: the gRPC server of the venv's Rerun CLI).
+bash tests/faults/viewer.sh "$venv" target/release/mountsim
+
+# The Kubernetes manifests of docs/kubernetes/, checked as batch/v1 Jobs.
+"$venv/bin/python" tests/slurm/check_kubernetes.py
+
+# The Slurm recipe of docs/scaling.md (the files in docs/slurm/) on a real single-node Slurm
+# started for the run: installs slurm-wlm with apt-get where missing, prints SKIP: where the
+# daemons cannot start; MOUNTSIM_SKIP_SLURM=1 skips it. About 45 s.
+bash tests/slurm/run.sh
 
 # A minute of fuzzing per target (the fuzz project builds its own instrumented copy).
 if [ "${MOUNTSIM_SKIP_FUZZ:-0}" != 1 ]; then

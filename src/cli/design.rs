@@ -91,14 +91,7 @@ fn progress_bar(quiet: bool, len: usize, what: &str) -> ProgressBar {
 }
 
 fn write_json(file: OutputFile, value: &impl Serialize) -> Result<PathBuf> {
-    let text = serde_json::to_string_pretty(value).map_err(|e| Error::Write {
-        path: file.partial_path().to_path_buf(),
-        reason: e.to_string(),
-    })?;
-    std::fs::write(file.partial_path(), text + "\n").map_err(|e| Error::Write {
-        path: file.partial_path().to_path_buf(),
-        reason: e.to_string(),
-    })?;
+    file.write_json(value)?;
     file.commit()
 }
 
@@ -524,14 +517,7 @@ pub fn run(args: &DesignArgs) -> Result<()> {
             }
             // The scene must load as written (its mount file is in place by now).
             let check_path = scene_out.partial_path().to_path_buf();
-            let text = serde_json::to_string_pretty(&scene).map_err(|e| Error::Write {
-                path: check_path.clone(),
-                reason: e.to_string(),
-            })?;
-            std::fs::write(&check_path, text + "\n").map_err(|e| Error::Write {
-                path: check_path.clone(),
-                reason: e.to_string(),
-            })?;
+            scene_out.write_json(&scene)?;
             crate::load_scene(&check_path).map_err(|e| Error::Write {
                 path: target.to_path_buf(),
                 reason: format!("the scene written does not load: {e}"),
@@ -568,10 +554,7 @@ pub fn run(args: &DesignArgs) -> Result<()> {
             "transmitted RMS (dB re 1 m/s^2)",
             &series,
         )
-        .map_err(|reason| Error::Write {
-            path: file.partial_path().to_path_buf(),
-            reason,
-        })?;
+        .map_err(|reason| file.error(reason))?;
         let path = file.commit()?;
         eprintln!("wrote {}", path.display());
     }

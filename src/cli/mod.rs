@@ -9,6 +9,7 @@ mod disorder;
 mod frf;
 mod output;
 mod run;
+pub mod signals;
 mod steady;
 
 use std::process::ExitCode;
@@ -57,6 +58,22 @@ pub enum Command {
 
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
+    signals::install();
+    match dispatch(cli) {
+        // A run stopped by a signal finished its recordings; it exits as the signal's
+        // default action would (128 + signal), after saying where it stopped.
+        Err(e) => match (e.downcast_ref::<crate::Error>(), signals::received()) {
+            (Some(crate::Error::Interrupted { .. }), Some(signal)) => {
+                eprintln!("mountsim: {e}");
+                Ok(ExitCode::from(signals::exit_code(signal)))
+            }
+            _ => Err(e),
+        },
+        ok => ok,
+    }
+}
+
+fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Bands(args) => bands::run(&args)?,
         Command::Frf(args) => frf::run(&args)?,

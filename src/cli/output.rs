@@ -1,10 +1,20 @@
-//! Output files written whole or not at all: the content goes to a temporary file beside
-//! the target, which is renamed over it only when complete.
+//! Output files written whole or not at all.
+//!
+//! The content goes to a temporary file beside the target, with a name of its own
+//! (`.NAME.partial-XXXXXX.EXT`, unique per process and call), which is synced to the disk
+//! and renamed over the target only when complete. So:
+//! - a failed write (a full disk, an I/O error) never replaces the target: the temporary
+//!   file is removed and the error names the target and the OS error once;
+//! - two processes writing the same target each write their own temporary file, and the
+//!   target ends up as one of the two complete files, never an interleaving;
+//! - a signal that aborts the process removes the temporary files it registered
+//!   ([`super::signals`]).
 
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 /// `println!` that returns [`Error::Stdout`] instead of panicking when standard output
-/// cannot be written (a closed pipe, as in `mountsim bands ... | head`).
+/// cannot be written (a closed pipe, as in `mountsim bands ... | head`, or a full disk).
 macro_rules! outln {
     ($($arg:tt)*) => {{
         use std::io::Write as _;
@@ -15,18 +25,20 @@ pub(crate) use outln;
 
 use crate::error::{Error, Result};
 
-/// An output file being prepared: checked before any work (the folder exists, the file does
-/// not unless `force`), written to a temporary sibling, and moved into place by
-/// [`OutputFile::commit`]. Dropped without a commit, it removes the temporary file.
+/// An output file being prepared: checked before any work (the folder exists and is
+/// writable, the target is not a folder and does not exist unless `force`), written to a
+/// temporary sibling, and moved into place by [`OutputFile::commit`]. Dropped without a
+/// commit, it removes the temporary file.
 #[derive(Debug)]
 pub struct OutputFile {
     target: PathBuf,
-    partial: PathBuf,
-    committed: bool,
+    /// The temporary file; removed when dropped unless persisted.
+    partial: Option<tempfile::TempPath>,
+    force: bool,
 }
 
 impl OutputFile {
-    /// Checks that `target` can be written and prepares its temporary sibling, which keeps
+    /// Checks that `target` can be written and creates its temporary sibling, which keeps
     /// the target's extension (plot backends choose their format by it).
     pub fn prepare(target: &Path, force: bool) -> Result<Self> {
         let write_error = |reason: String| Error::Write {
@@ -54,28 +66,40 @@ impl OutputFile {
         let name = target
             .file_name()
             .ok_or_else(|| write_error("not a file name".into()))?
-            .to_string_lossy();
-        let partial_name = match target.extension() {
-            Some(ext) => format!(
-                ".{}.partial.{}",
-                name.trim_end_matches(&format!(".{}", ext.to_string_lossy())),
-                ext.to_string_lossy()
-            ),
-            None => format!(".{name}.partial"),
+            .to_string_lossy()
+            .into_owned();
+        let (stem, suffix) = match target.extension() {
+            Some(ext) => {
+                let ext = ext.to_string_lossy();
+                (
+                    name.trim_end_matches(&format!(".{ext}")).to_string(),
+                    format!(".{ext}"),
+                )
+            }
+            None => (name.clone(), String::new()),
         };
-        let partial = parent.join(partial_name);
-        // Probe that the folder is writable before the work starts.
-        std::fs::write(&partial, b"").map_err(|e| write_error(e.to_string()))?;
+        // Creating the file probes that the folder is writable before the work starts.
+        let partial = tempfile::Builder::new()
+            .prefix(&format!(".{stem}.partial-"))
+            .suffix(&suffix)
+            .tempfile_in(&parent)
+            .map_err(|e| write_error(os_reason(&e)))?
+            .into_temp_path();
+        super::signals::register_partial(&partial);
         Ok(OutputFile {
             target: target.to_path_buf(),
-            partial,
-            committed: false,
+            partial: Some(partial),
+            force,
         })
     }
 
     /// The temporary path to write to.
     pub fn partial_path(&self) -> &Path {
-        &self.partial
+        match &self.partial {
+            Some(p) => p,
+            // Only `commit` takes it, and it consumes `self`.
+            None => &self.target,
+        }
     }
 
     /// The final path.
@@ -83,21 +107,116 @@ impl OutputFile {
         &self.target
     }
 
-    /// Moves the finished temporary file into place.
-    pub fn commit(mut self) -> Result<PathBuf> {
-        std::fs::rename(&self.partial, &self.target).map_err(|e| Error::Write {
+    /// An error about writing this file, naming the target (not the temporary file).
+    pub fn error(&self, reason: impl std::fmt::Display) -> Error {
+        Error::Write {
             path: self.target.clone(),
-            reason: e.to_string(),
-        })?;
-        self.committed = true;
-        Ok(self.target.clone())
+            reason: reason.to_string(),
+        }
+    }
+
+    /// Writes `bytes` as the whole content of the temporary file.
+    pub fn write_all(&self, bytes: &[u8]) -> Result<()> {
+        let mut file = std::fs::File::create(self.partial_path()).map_err(|e| self.io_error(&e))?;
+        file.write_all(bytes).map_err(|e| self.io_error(&e))?;
+        file.flush().map_err(|e| self.io_error(&e))
+    }
+
+    /// Writes `value` as pretty JSON with a final newline.
+    pub fn write_json(&self, value: &impl serde::Serialize) -> Result<()> {
+        let text = serde_json::to_string_pretty(value).map_err(|e| self.error(e))?;
+        self.write_all((text + "\n").as_bytes())
+    }
+
+    /// Syncs the finished temporary file to the disk (which reports a full disk that
+    /// delayed allocation hid until now) and moves it into place.
+    pub fn commit(mut self) -> Result<PathBuf> {
+        let Some(partial) = self.partial.take() else {
+            return Err(self.error("committed twice"));
+        };
+        let synced = std::fs::OpenOptions::new()
+            .write(true)
+            .open(&partial)
+            .and_then(|f| f.sync_all());
+        if let Err(e) = synced {
+            super::signals::unregister_partial(&partial);
+            // `partial` is dropped here, which removes it.
+            return Err(self.io_error(&e));
+        }
+        let partial_path = partial.to_path_buf();
+        let persisted = if self.force {
+            partial.persist(&self.target)
+        } else {
+            // Another process may have created the target since `prepare`.
+            partial.persist_noclobber(&self.target)
+        };
+        match persisted {
+            Ok(()) => {
+                // Unregistered only now: an abort before the rename removes the file.
+                super::signals::unregister_partial(&partial_path);
+                Ok(self.target.clone())
+            }
+            Err(e) => {
+                super::signals::unregister_partial(&e.path);
+                let reason = if e.error.kind() == std::io::ErrorKind::AlreadyExists {
+                    "the file was created by someone else while this one was being written (use --force to replace it)".to_string()
+                } else {
+                    os_reason(&e.error)
+                };
+                // Dropping `e.path` removes the temporary file.
+                drop(e.path);
+                Err(self.error(reason))
+            }
+        }
+    }
+
+    fn io_error(&self, e: &std::io::Error) -> Error {
+        self.error(os_reason(e))
     }
 }
 
 impl Drop for OutputFile {
     fn drop(&mut self) {
-        if !self.committed {
-            let _ = std::fs::remove_file(&self.partial);
+        if let Some(partial) = self.partial.take() {
+            super::signals::unregister_partial(&partial);
+            // Dropping the TempPath removes the file; an error here (already gone) leaves
+            // nothing behind either.
+            drop(partial);
         }
     }
+}
+
+/// An I/O error's text: the OS's message once (`No space left on device (os error 28)`).
+pub fn os_reason(e: &std::io::Error) -> String {
+    e.to_string()
+}
+
+/// Refuses two outputs of one command that name the same file (for example `--mcap x`
+/// and `--rerun save=x`): they would overwrite each other.
+pub fn check_distinct(outputs: &[(&str, &Path)]) -> Result<()> {
+    let key = |p: &Path| -> PathBuf {
+        let parent = match p.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        let parent = parent.canonicalize().unwrap_or(parent);
+        match p.file_name() {
+            Some(name) => parent.join(name),
+            None => parent,
+        }
+    };
+    for (i, (flag_a, a)) in outputs.iter().enumerate() {
+        for (flag_b, b) in &outputs[..i] {
+            if key(a) == key(b) {
+                return Err(Error::argument(
+                    *flag_a,
+                    format!(
+                        "{} is also the file of {flag_b}; give each output its own file",
+                        a.display()
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
 }

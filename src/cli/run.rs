@@ -2,14 +2,13 @@
 //! receiver.
 
 use std::io::IsTerminal;
-use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use std::path::{Path, PathBuf};
 
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use super::output::{outln, OutputFile};
+use super::output::{check_distinct, outln, OutputFile};
+use super::signals;
 use crate::error::{Error, Result};
 use crate::metrics::{MetricsRecorder, RunSummary, SharedMetrics};
 use crate::record::mcap::{McapOptions, McapRecorder};
@@ -49,6 +48,88 @@ pub struct RunArgs {
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Run even when the estimated output size or computing time is beyond the limits
+    /// ([`MAX_OUTPUT_BYTES`], [`MAX_COMPUTE_S`]).
+    #[arg(long)]
+    pub allow_large: bool,
+}
+
+/// The largest estimated recording a run writes without `--allow-large`, bytes.
+pub const MAX_OUTPUT_BYTES: f64 = 20e9;
+
+/// The longest estimated computing time a run takes without `--allow-large`, s.
+pub const MAX_COMPUTE_S: f64 = 12.0 * 3600.0;
+
+/// Compressed MCAP bytes per recorded value (JSON numbers of 17 digits compress poorly):
+/// measured on the standard periodic scene, 782 B per sample of 65 values.
+const MCAP_BYTES_PER_VALUE: f64 = 12.0;
+
+/// Computing time per body step and per chain-node update, s: fitted to the standard
+/// scenes' criterion timings on the development machine (2 cores); a rough guide.
+const STEP_COST_S: f64 = 1.5e-6;
+const NODE_UPDATE_COST_S: f64 = 5e-9;
+
+/// Refuses, before any work, a run whose recordings or computing time would be absurd,
+/// with the estimates and the flag that allows it.
+fn check_run_size(
+    model: &crate::model::Model,
+    args: &RunArgs,
+    outputs: &[Option<&Path>],
+) -> Result<()> {
+    if args.allow_large {
+        return Ok(());
+    }
+    let steps = model.time.duration_s / model.time.dt_s;
+    let samples = model.time.duration_s * model.time.record_rate_hz;
+    let nodes: usize = model.mounts.iter().map(|m| m.interior_nodes() + 2).sum();
+    let node_updates = steps * (model.time.chain_substeps * nodes) as f64;
+    let compute_s = steps * STEP_COST_S + node_updates * NODE_UPDATE_COST_S;
+    let body_values = if matches!(model.receiver, crate::model::Receiver::Body { .. }) {
+        38
+    } else {
+        19
+    };
+    let values = body_values
+        + 3 * model.mounts.len()
+        + 3
+        + 3 * model.rotors.len()
+        + if args.nodes {
+            nodes + model.mounts.len()
+        } else {
+            0
+        };
+    let files = outputs.iter().filter(|o| o.is_some()).count();
+    let bytes = samples * values as f64 * MCAP_BYTES_PER_VALUE * files as f64;
+    let gb = |b: f64| b / 1e9;
+    if bytes > MAX_OUTPUT_BYTES {
+        return Err(Error::argument(
+            "--allow-large",
+            format!(
+                "{}: {:.0} s at {} Hz would write about {:.1} GB of recordings ({:.0} samples of {values} values{}; the limit is {:.0} GB); shorten --duration, or pass --allow-large if you mean it",
+                args.scene.display(),
+                model.time.duration_s,
+                model.time.record_rate_hz,
+                gb(bytes),
+                samples,
+                if args.nodes { ", node displacements included" } else { "" },
+                gb(MAX_OUTPUT_BYTES)
+            ),
+        ));
+    }
+    if compute_s > MAX_COMPUTE_S {
+        return Err(Error::argument(
+            "--allow-large",
+            format!(
+                "{}: {:.3e} steps of {} s would take about {:.1} h of computing (the limit is {:.0} h); shorten --duration, or pass --allow-large if you mean it",
+                args.scene.display(),
+                steps,
+                model.time.dt_s,
+                compute_s / 3600.0,
+                MAX_COMPUTE_S / 3600.0
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// Runs `mountsim run`.
@@ -74,12 +155,23 @@ pub fn run(args: &RunArgs) -> Result<RunSummary> {
     for w in &model.warnings {
         eprintln!("warning: {w}");
     }
-    let mcap_file = match &args.mcap {
-        Some(p) => Some(OutputFile::prepare(p, args.force)?),
-        None => None,
-    };
     let rerun_target = match &args.rerun {
         Some(mode) => Some(RerunTarget::parse(mode)?),
+        None => None,
+    };
+    if let (Some(mcap), Some(RerunTarget::Save(rrd))) = (&args.mcap, &rerun_target) {
+        check_distinct(&[("--mcap", mcap), ("--rerun save=", rrd)])?;
+    }
+    let outputs = [
+        args.mcap.as_deref(),
+        match &rerun_target {
+            Some(RerunTarget::Save(p)) => Some(p.as_path()),
+            _ => None,
+        },
+    ];
+    check_run_size(&model, args, &outputs)?;
+    let mcap_file = match &args.mcap {
+        Some(p) => Some(OutputFile::prepare(p, args.force)?),
         None => None,
     };
     let rrd_file = match &rerun_target {
@@ -93,9 +185,11 @@ pub fn run(args: &RunArgs) -> Result<RunSummary> {
                 display_gain: args.display_gain,
             };
             Some(match (target, &rrd_file) {
-                (RerunTarget::Save(_), Some(f)) => {
-                    crate::record::rerun::RerunRecorder::save(f.partial_path(), options)?
-                }
+                (RerunTarget::Save(_), Some(f)) => crate::record::rerun::RerunRecorder::save_named(
+                    f.partial_path(),
+                    f.target(),
+                    options,
+                )?,
                 (RerunTarget::Connect(addr), _) => {
                     crate::record::rerun::RerunRecorder::connect(addr.as_deref(), options)?
                 }
@@ -121,14 +215,16 @@ pub fn run(args: &RunArgs) -> Result<RunSummary> {
             "Rerun output needs the `rerun` feature (build with default features)",
         ));
     }
-    let mut metrics = SharedMetrics::new(MetricsRecorder::new(
+    // Only the summary is kept: memory stays flat however long the run.
+    let mut metrics = SharedMetrics::new(MetricsRecorder::summary_only(
         model.time.metrics_from_s,
         model.warnings.clone(),
     ));
     let reader = metrics.clone();
     let mut mcap = match &mcap_file {
-        Some(f) => Some(McapRecorder::create(
+        Some(f) => Some(McapRecorder::create_named(
             f.partial_path(),
+            f.target(),
             McapOptions {
                 node_displacements: args.nodes,
             },
@@ -136,12 +232,6 @@ pub fn run(args: &RunArgs) -> Result<RunSummary> {
         None => None,
     };
 
-    let interrupted = Arc::new(AtomicBool::new(false));
-    {
-        let flag = interrupted.clone();
-        // A second handler cannot be installed in the same process; then Ctrl-C just kills.
-        let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
-    }
     let show = !args.quiet && !args.json && std::io::stderr().is_terminal();
     let bar = if show {
         let bar = ProgressBar::new((model.time.duration_s * 1000.0) as u64);
@@ -160,13 +250,17 @@ pub fn run(args: &RunArgs) -> Result<RunSummary> {
         }
     };
     let options = RunOptions {
-        interrupt: Some(&interrupted),
+        interrupt: Some(signals::interrupt_flag()),
         progress: Some(&progress),
         node_displacements: args.nodes,
         scene_path: args.scene.display().to_string(),
         scene_text: text,
     };
+    let mut summary_error = None;
     let result = {
+        // The first SIGINT or SIGTERM stops the run at the next sample, and the recorders
+        // finish as for any other end (signals module).
+        let _cooperative = signals::Cooperative::begin();
         let mut recorders: Vec<&mut dyn Recorder> = vec![&mut metrics];
         if let Some(m) = mcap.as_mut() {
             recorders.push(m);
@@ -176,29 +270,78 @@ pub fn run(args: &RunArgs) -> Result<RunSummary> {
             recorders.push(r);
         }
         sim::run(&model, &mut recorders, &options, &mut || {
-            serde_json::to_value(reader.summary()).unwrap_or(serde_json::Value::Null)
+            serde_json::to_value(reader.summary()).unwrap_or_else(|e| {
+                // Kept for the report below; the recordings then carry no summary.
+                summary_error = Some(e.to_string());
+                serde_json::Value::Null
+            })
         })
     };
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    // The recordings are kept, complete and readable, whatever happened to the run.
+    if let Some(e) = summary_error {
+        return Err(Error::Write {
+            path: "<summary>".into(),
+            reason: e,
+        });
+    }
+    // A recording is kept when it was written whole, also when the run failed or was
+    // interrupted (it then says so inside); one that was not is removed, and an existing
+    // target stays as it was.
+    let ended = match &result {
+        Ok(_) => String::new(),
+        Err(Error::Interrupted { time_s }) => {
+            format!(" (interrupted at t = {time_s:.6} s; the recording says so)")
+        }
+        Err(e) => format!(" (the run stopped: {e}; the recording says so)"),
+    };
+    let mut write_errors: Vec<Error> = Vec::new();
+    #[cfg(feature = "rerun")]
+    if let Some(r) = &rerun {
+        for w in r.warnings() {
+            eprintln!("warning: {w}");
+        }
+    }
+    #[cfg(feature = "rerun")]
+    let rrd_complete = rerun.as_ref().is_some_and(|r| r.is_complete());
+    #[cfg(not(feature = "rerun"))]
+    let rrd_complete = false;
+    let mcap_complete = mcap.as_ref().is_some_and(|m| m.is_complete());
     drop(mcap);
     #[cfg(feature = "rerun")]
     drop(rerun);
-    if let Some(f) = rrd_file {
-        let path = f.commit()?;
-        if !args.json {
-            eprintln!("wrote {}", path.display());
+    for (file, complete) in [(rrd_file, rrd_complete), (mcap_file, mcap_complete)] {
+        let Some(file) = file else { continue };
+        if complete {
+            match file.commit() {
+                Ok(path) => {
+                    if !args.json {
+                        eprintln!("wrote {}{ended}", path.display());
+                    }
+                }
+                Err(e) => write_errors.push(e),
+            }
+        } else {
+            let kept = if file.target().exists() {
+                "the existing file is unchanged"
+            } else {
+                "no file was left"
+            };
+            eprintln!(
+                "{}: not written whole, so not kept; {kept}",
+                file.target().display()
+            );
+            if result.is_ok() {
+                write_errors.push(file.error("the recording could not be completed"));
+            }
         }
     }
-    if let Some(f) = mcap_file {
-        let path = f.commit()?;
-        if !args.json {
-            eprintln!("wrote {}", path.display());
-        }
-    }
+    // The run's own error first: when a write failed, it is that write's error.
     result?;
+    if let Some(e) = write_errors.into_iter().next() {
+        return Err(e);
+    }
     let summary = metrics.summary();
     if args.json {
         let text = serde_json::to_string_pretty(&summary).map_err(|e| Error::Write {

@@ -43,11 +43,37 @@ pub struct RunSummary {
     pub warnings: Vec<String>,
 }
 
-/// The metrics as a recorder: it keeps the window's samples.
+/// Running sums of one mount's summary metrics over the window.
+#[derive(Debug, Clone, Copy, Default)]
+struct MountSums {
+    /// `sum a^2`, in sample order (so the RMS equals the two-pass one bit for bit).
+    accel_squares: f64,
+    /// `max |a|`.
+    accel_peak: f64,
+    /// The first force in the window: the shift that keeps the one-pass variance exact
+    /// (the static preload is much larger than the dynamic force).
+    force_shift: Option<f64>,
+    /// `sum (f - shift)`.
+    force_deviation: f64,
+    /// `sum (f - shift)^2`.
+    force_deviation_squares: f64,
+}
+
+/// The metrics as a recorder. It always keeps running sums for the summary, so its memory
+/// stays flat however long the run ([`MetricsRecorder::summary_only`]); with
+/// [`MetricsRecorder::new`] it also keeps the window's samples for the order, band and
+/// spectrum analyses.
 #[derive(Debug, Clone, Default)]
 pub struct MetricsRecorder {
     from_s: f64,
+    /// Whether the window's samples are kept.
+    keep_series: bool,
     names: Vec<String>,
+    sums: Vec<MountSums>,
+    engine_squares: f64,
+    count: usize,
+    first_time_s: Option<f64>,
+    last_time_s: Option<f64>,
     /// Sample times in the window, s.
     pub times_s: Vec<f64>,
     /// Crank speed per sample, rpm.
@@ -99,35 +125,41 @@ pub fn harmonic(times_s: &[f64], values: &[f64], frequency_hz: f64, period_s: f6
 }
 
 impl MetricsRecorder {
-    /// Metrics over the window from `from_s` to the end of the run.
+    /// Metrics over the window from `from_s` to the end of the run, keeping the window's
+    /// samples.
     pub fn new(from_s: f64, warnings: Vec<String>) -> Self {
         MetricsRecorder {
             from_s,
+            keep_series: true,
             warnings,
             ..Default::default()
         }
     }
 
+    /// Only the summary's running sums: the series stay empty and memory flat.
+    pub fn summary_only(from_s: f64, warnings: Vec<String>) -> Self {
+        MetricsRecorder {
+            keep_series: false,
+            ..Self::new(from_s, warnings)
+        }
+    }
+
     /// The summary of what was recorded.
     pub fn summary(&self) -> RunSummary {
+        let n = self.count.max(1) as f64;
         let mounts: Vec<MountMetrics> = self
             .names
             .iter()
-            .enumerate()
-            .map(|(i, name)| {
-                let a = &self.transmitted_m_s2[i];
-                let f = &self.bottom_force_n[i];
-                let mean = if f.is_empty() {
-                    0.0
-                } else {
-                    f.iter().sum::<f64>() / f.len() as f64
-                };
-                let dynamic: Vec<f64> = f.iter().map(|x| x - mean).collect();
+            .zip(&self.sums)
+            .map(|(name, m)| {
+                let mean_deviation = m.force_deviation / n;
+                let variance =
+                    (m.force_deviation_squares / n - mean_deviation * mean_deviation).max(0.0);
                 MountMetrics {
                     name: name.clone(),
-                    transmitted_rms_m_s2: rms(a),
-                    transmitted_peak_m_s2: a.iter().fold(0.0, |m, x| m.max(x.abs())),
-                    bottom_force_rms_n: rms(&dynamic),
+                    transmitted_rms_m_s2: (m.accel_squares / n).sqrt(),
+                    transmitted_peak_m_s2: m.accel_peak,
+                    bottom_force_rms_n: variance.sqrt(),
                 }
             })
             .collect();
@@ -144,12 +176,12 @@ impl MetricsRecorder {
         RunSummary {
             transmitted_rms_m_s2: overall,
             mounts,
-            engine_rms_m_s2: rms(&self.engine_m_s2),
+            engine_rms_m_s2: (self.engine_squares / n).sqrt(),
             window_s: [
-                self.times_s.first().copied().unwrap_or(self.from_s),
-                self.times_s.last().copied().unwrap_or(self.from_s),
+                self.first_time_s.unwrap_or(self.from_s),
+                self.last_time_s.unwrap_or(self.from_s),
             ],
-            samples: self.times_s.len(),
+            samples: self.count,
             warnings: self.warnings.clone(),
         }
     }
@@ -158,6 +190,7 @@ impl MetricsRecorder {
 impl Recorder for MetricsRecorder {
     fn start(&mut self, info: &RunInfo) -> Result<()> {
         self.names = info.mount_names.clone();
+        self.sums = vec![MountSums::default(); self.names.len()];
         self.transmitted_m_s2 = vec![Vec::new(); self.names.len()];
         self.bottom_force_n = vec![Vec::new(); self.names.len()];
         Ok(())
@@ -168,16 +201,31 @@ impl Recorder for MetricsRecorder {
         if s.time_s + 1e-12 < self.from_s {
             return Ok(());
         }
-        self.times_s.push(s.time_s);
-        self.rpm.push(s.rpm);
-        self.crank_angle_rad.push(s.crank_angle_rad);
-        for (i, m) in s.mounts.iter().enumerate() {
-            self.transmitted_m_s2[i].push(m.transmitted_acceleration_m_s2);
-            self.bottom_force_n[i].push(m.bottom_force_n);
-        }
         let a = s.engine.linear_acceleration_m_s2;
-        self.engine_m_s2
-            .push((a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt());
+        let engine = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+        self.count += 1;
+        self.first_time_s.get_or_insert(s.time_s);
+        self.last_time_s = Some(s.time_s);
+        self.engine_squares += engine * engine;
+        for (sums, m) in self.sums.iter_mut().zip(s.mounts) {
+            let acc = m.transmitted_acceleration_m_s2;
+            sums.accel_squares += acc * acc;
+            sums.accel_peak = sums.accel_peak.max(acc.abs());
+            let shift = *sums.force_shift.get_or_insert(m.bottom_force_n);
+            let d = m.bottom_force_n - shift;
+            sums.force_deviation += d;
+            sums.force_deviation_squares += d * d;
+        }
+        if self.keep_series {
+            self.times_s.push(s.time_s);
+            self.rpm.push(s.rpm);
+            self.crank_angle_rad.push(s.crank_angle_rad);
+            for (i, m) in s.mounts.iter().enumerate() {
+                self.transmitted_m_s2[i].push(m.transmitted_acceleration_m_s2);
+                self.bottom_force_n[i].push(m.bottom_force_n);
+            }
+            self.engine_m_s2.push(engine);
+        }
         Ok(())
     }
 
@@ -214,5 +262,89 @@ impl Recorder for SharedMetrics {
 
     fn finish(&mut self, outcome: &RunOutcome) -> Result<()> {
         self.0.borrow_mut().finish(outcome)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::record::{BodySample, MountSample};
+
+    /// The running sums give the two-pass statistics of the kept series: the RMS and the
+    /// peak bit for bit (same additions in the same order), the dynamic force RMS about the
+    /// mean to rounding, with a preload 10^6 times the dynamic force.
+    #[test]
+    fn running_sums_equal_the_two_pass_statistics() {
+        let info = RunInfo {
+            scene_path: String::new(),
+            scene_text: String::new(),
+            mount_names: vec!["a".into(), "b".into()],
+            rotor_names: vec![],
+            receiver_is_body: false,
+            chains: vec![],
+            record_rate_hz: 1e4,
+            duration_s: 1.0,
+            version: String::new(),
+        };
+        let mut kept = MetricsRecorder::new(0.2, vec![]);
+        let mut flat = MetricsRecorder::summary_only(0.2, vec![]);
+        kept.start(&info).expect("start");
+        flat.start(&info).expect("start");
+        for k in 0..10_000 {
+            let t = k as f64 * 1e-4;
+            let w = std::f64::consts::TAU * 50.0;
+            let mounts = [
+                MountSample {
+                    transmitted_acceleration_m_s2: 0.3 * (w * t).sin() + 0.01 * (7.0 * w * t).cos(),
+                    bottom_force_n: 2.0e6 + 1.5 * (w * t).cos(),
+                },
+                MountSample {
+                    transmitted_acceleration_m_s2: -0.2 * (3.0 * w * t).sin(),
+                    bottom_force_n: 900.0 - 0.25 * (2.0 * w * t).sin(),
+                },
+            ];
+            let engine = BodySample {
+                linear_acceleration_m_s2: [(w * t).sin(), 0.5, -(w * t).cos()],
+                ..Default::default()
+            };
+            let sample = Sample {
+                time_s: t,
+                crank_angle_rad: 0.0,
+                rpm: 3000.0,
+                engine,
+                receiver: None,
+                mounts: &mounts,
+                rotor_forces_n: &[],
+                node_displacements_m: &[],
+            };
+            kept.record(&sample).expect("record");
+            flat.record(&sample).expect("record");
+        }
+        assert!(flat.times_s.is_empty() && flat.transmitted_m_s2.iter().all(Vec::is_empty));
+        let a = flat.summary();
+        assert_eq!(a, kept.summary());
+        // 0.2 s to the end: 8000 samples, 40 periods of 50 Hz.
+        assert_eq!(a.samples, 8_000);
+        assert_eq!(a.window_s, [kept.times_s[0], kept.times_s[7_999]]);
+        for (i, m) in a.mounts.iter().enumerate() {
+            let x = &kept.transmitted_m_s2[i];
+            assert_eq!(m.transmitted_rms_m_s2, rms(x));
+            assert_eq!(
+                m.transmitted_peak_m_s2,
+                x.iter().fold(0.0_f64, |p, v| p.max(v.abs()))
+            );
+            let f = &kept.bottom_force_n[i];
+            let mean = f.iter().sum::<f64>() / f.len() as f64;
+            let two_pass = rms(&f.iter().map(|v| v - mean).collect::<Vec<_>>());
+            assert!(
+                (m.bottom_force_rms_n / two_pass - 1.0).abs() < 1e-9,
+                "{} against {two_pass}",
+                m.bottom_force_rms_n
+            );
+        }
+        assert_eq!(a.engine_rms_m_s2, rms(&kept.engine_m_s2));
+        // The closed forms over whole periods: 1.5 / sqrt 2 and 0.25 / sqrt 2.
+        assert!((a.mounts[0].bottom_force_rms_n - 1.5 / 2f64.sqrt()).abs() < 1e-9);
+        assert!((a.mounts[1].bottom_force_rms_n - 0.25 / 2f64.sqrt()).abs() < 1e-9);
     }
 }

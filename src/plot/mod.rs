@@ -86,8 +86,8 @@ fn render(
     }
 }
 
-fn err<E: std::fmt::Debug>(e: E) -> String {
-    format!("plotting failed: {e:?}")
+fn err<E: std::fmt::Display>(e: E) -> String {
+    format!("plotting failed: {e}")
 }
 
 const COLORS: [RGBColor; 10] = [

@@ -46,7 +46,7 @@
 
 use std::collections::BTreeMap;
 use std::fs::File;
-use std::io::BufWriter;
+use std::io::{BufWriter, Seek, Write};
 use std::path::{Path, PathBuf};
 
 use mcap::records::{MessageHeader, Metadata};
@@ -72,6 +72,12 @@ pub struct McapOptions {
     pub node_displacements: bool,
 }
 
+/// Where an MCAP recording goes: a file, or any seekable writer (tests use one that fails
+/// after a given number of bytes).
+pub trait McapSink: Write + Seek + Send {}
+
+impl<T: Write + Seek + Send> McapSink for T {}
+
 /// A [`Recorder`] that writes the run to an MCAP file (see the module documentation for the
 /// channels and metadata).
 pub struct McapRecorder {
@@ -80,7 +86,12 @@ pub struct McapRecorder {
     /// What to record.
     options: McapOptions,
     /// The writer; `None` once finished (or after a failed finish).
-    writer: Option<Writer<BufWriter<File>>>,
+    writer: Option<Writer<BufWriter<Box<dyn McapSink>>>>,
+    /// The first write error, if any: the file is then incomplete whatever follows.
+    failed: Option<String>,
+    /// Whether [`Recorder::finish`] wrote the summary section and flushed the file, with no
+    /// write error before.
+    complete: bool,
     /// The channels, known after `start`.
     channels: Option<Channels>,
     /// Scratch buffer for one serialised message.
@@ -112,6 +123,19 @@ impl McapRecorder {
     /// the file may be written (it does not exist, or `--force`).
     pub fn create(path: &Path, options: McapOptions) -> Result<Self> {
         let file = File::create(path).map_err(|e| write_error(path, e))?;
+        Self::to_writer(Box::new(file), path, options)
+    }
+
+    /// A recorder writing to the file at `write_path` and naming `name` in its errors (the
+    /// target of a temporary file being written).
+    pub fn create_named(write_path: &Path, name: &Path, options: McapOptions) -> Result<Self> {
+        let file = File::create(write_path).map_err(|e| write_error(name, e))?;
+        Self::to_writer(Box::new(file), name, options)
+    }
+
+    /// A recorder writing to `sink`, naming `path` in its errors.
+    pub fn to_writer(sink: Box<dyn McapSink>, path: &Path, options: McapOptions) -> Result<Self> {
+        let file = sink;
         let writer = WriteOptions::new()
             .compression(Some(Compression::Zstd))
             .chunk_size(Some(CHUNK_SIZE_BYTES))
@@ -119,14 +143,30 @@ impl McapRecorder {
             // would only contend with it.
             .compression_threads(0)
             .create(BufWriter::new(file))
-            .map_err(|e| write_error(path, e))?;
+            .map_err(|e| write_error(path, mcap_reason(&e)))?;
         Ok(Self {
             path: path.to_path_buf(),
             options,
             writer: Some(writer),
+            failed: None,
+            complete: false,
             channels: None,
             message_buf: Vec::with_capacity(1024),
         })
+    }
+
+    /// Whether the file is complete: finished, with every write done. A recording that is
+    /// not complete must not be kept as if it were.
+    pub fn is_complete(&self) -> bool {
+        self.complete
+    }
+
+    /// Notes the first write failure of `result`.
+    fn note<T>(&mut self, result: Result<T>) -> Result<T> {
+        if let Err(e) = &result {
+            self.failed.get_or_insert_with(|| e.to_string());
+        }
+        result
     }
 
     /// The file being written.
@@ -140,7 +180,7 @@ impl McapRecorder {
     }
 
     /// The open writer, or an error once finished.
-    fn writer(&mut self) -> Result<&mut Writer<BufWriter<File>>> {
+    fn writer(&mut self) -> Result<&mut Writer<BufWriter<Box<dyn McapSink>>>> {
         match self.writer.as_mut() {
             Some(w) => Ok(w),
             None => Err(write_error(&self.path, "the recording is already finished")),
@@ -160,10 +200,10 @@ impl McapRecorder {
         let writer = self.writer()?;
         let schema_id = writer
             .add_schema(schema_name, "jsonschema", &data)
-            .map_err(|e| write_error(&path, e))?;
+            .map_err(|e| write_error(&path, mcap_reason(&e)))?;
         let id = writer
             .add_channel(schema_id, topic, "json", &metadata)
-            .map_err(|e| write_error(&path, e))?;
+            .map_err(|e| write_error(&path, mcap_reason(&e)))?;
         Ok(ChannelState { id, sequence: 0 })
     }
 
@@ -179,7 +219,7 @@ impl McapRecorder {
         let path = self.path.clone();
         self.writer()?
             .write_metadata(&record)
-            .map_err(|e| write_error(&path, e))
+            .map_err(|e| write_error(&path, mcap_reason(&e)))
     }
 
     /// Writes the start-of-run metadata records.
@@ -351,7 +391,7 @@ impl McapRecorder {
         };
         writer
             .write_to_known_channel(&header, &self.message_buf)
-            .map_err(|e| write_error(&self.path, e))?;
+            .map_err(|e| write_error(&self.path, mcap_reason(&e)))?;
         channel.sequence = channel.sequence.wrapping_add(1);
         Ok(())
     }
@@ -359,6 +399,37 @@ impl McapRecorder {
 
 impl Recorder for McapRecorder {
     fn start(&mut self, info: &RunInfo) -> Result<()> {
+        let result = self.start_channels(info);
+        self.note(result)
+    }
+
+    fn record(&mut self, sample: &Sample<'_>) -> Result<()> {
+        self.writer()?;
+        let Some(mut channels) = self.channels.take() else {
+            return Err(self.error("a sample was recorded before the recording was started"));
+        };
+        // The channels are put back whatever happens, so that a failed write leaves the
+        // recorder able to finish.
+        let result = self
+            .check_sample(&channels, sample)
+            .and_then(|()| self.write_sample(&mut channels, sample));
+        self.channels = Some(channels);
+        self.note(result)
+    }
+
+    fn finish(&mut self, outcome: &RunOutcome) -> Result<()> {
+        if self.writer.is_none() {
+            // Finished already: nothing more to write.
+            return Ok(());
+        }
+        let result = self.finish_file(outcome);
+        self.complete = result.is_ok() && self.failed.is_none();
+        self.note(result)
+    }
+}
+
+impl McapRecorder {
+    fn start_channels(&mut self, info: &RunInfo) -> Result<()> {
         if self.channels.is_some() {
             return Err(self.error("the recording is already started"));
         }
@@ -421,25 +492,7 @@ impl Recorder for McapRecorder {
         Ok(())
     }
 
-    fn record(&mut self, sample: &Sample<'_>) -> Result<()> {
-        self.writer()?;
-        let Some(mut channels) = self.channels.take() else {
-            return Err(self.error("a sample was recorded before the recording was started"));
-        };
-        // The channels are put back whatever happens, so that a failed write leaves the
-        // recorder able to finish.
-        let result = self
-            .check_sample(&channels, sample)
-            .and_then(|()| self.write_sample(&mut channels, sample));
-        self.channels = Some(channels);
-        result
-    }
-
-    fn finish(&mut self, outcome: &RunOutcome) -> Result<()> {
-        if self.writer.is_none() {
-            // Finished already: nothing more to write.
-            return Ok(());
-        }
+    fn finish_file(&mut self, outcome: &RunOutcome) -> Result<()> {
         let metadata = self.write_outcome_metadata(outcome);
         // Taken out now so that any later call is a no-op, even if this one fails; a writer
         // dropped on an error below finishes itself as far as it can.
@@ -447,12 +500,12 @@ impl Recorder for McapRecorder {
             return metadata;
         };
         metadata?;
-        writer.finish().map_err(|e| self.error(e))?;
-        writer
+        writer.finish().map_err(|e| self.error(mcap_reason(&e)))?;
+        let mut sink = writer
             .into_inner()
             .into_inner()
             .map_err(|e| self.error(e.into_error()))?;
-        Ok(())
+        sink.flush().map_err(|e| self.error(e))
     }
 }
 
@@ -464,6 +517,15 @@ impl std::fmt::Debug for McapRecorder {
             .field("finished", &self.writer.is_none())
             .field("channels", &self.channels)
             .finish_non_exhaustive()
+    }
+}
+
+/// The reason of an MCAP error: for an I/O failure, the OS's message (the `mcap` crate's
+/// own text for it does not carry it).
+fn mcap_reason(e: &mcap::McapError) -> String {
+    match e {
+        mcap::McapError::Io(io) => io.to_string(),
+        other => other.to_string(),
     }
 }
 

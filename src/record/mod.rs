@@ -9,6 +9,8 @@
 pub mod mcap;
 #[cfg(feature = "rerun")]
 pub mod rerun;
+#[cfg(feature = "rerun")]
+mod rrd_file;
 
 use serde::Serialize;
 

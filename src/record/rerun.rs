@@ -64,6 +64,7 @@
 //! dropped unfinished closes its sink too, but loses the series still buffered.
 
 use std::path::{Path, PathBuf};
+use std::time::Duration;
 
 use rerun::{
     Arrows3D, Boxes3D, EntityPath, EntityPathPart, LineStrips3D, MediaType, Quaternion,
@@ -72,7 +73,15 @@ use rerun::{
 };
 
 use crate::error::{Error, Result};
+use crate::record::rrd_file::{self, RrdFileHandle};
 use crate::record::{BodySample, Recorder, RunInfo, RunOutcome, Sample};
+
+/// How long `finish` waits for a viewer to take what was logged, and for the connection to
+/// close: a viewer that went away or stopped reading cannot hold the run longer than this.
+pub const VIEWER_FLUSH_TIMEOUT: Duration = Duration::from_secs(10);
+
+/// How long `connect` and `spawn` wait for a viewer to accept connections.
+pub const VIEWER_CONNECT_TIMEOUT: Duration = Duration::from_secs(3);
 
 /// The application id of every recording.
 const APPLICATION_ID: &str = "mountsim";
@@ -129,6 +138,12 @@ pub struct RerunRecorder {
     stream: Option<RecordingStream>,
     /// What `start` learnt and the buffers; `None` before `start`.
     run: Option<RunState>,
+    /// The `.rrd` file being written, when saving.
+    file: Option<RrdFileHandle>,
+    /// Whether `finish` completed the file (saving) or delivered everything (viewer).
+    complete: bool,
+    /// What went wrong with a viewer without failing the run (it went away, say).
+    warnings: Vec<String>,
 }
 
 /// The per-run state.
@@ -208,15 +223,32 @@ impl RerunRecorder {
     /// Creates (or truncates) the `.rrd` file at `path`. The caller has decided already that
     /// the file may be written.
     pub fn save(path: &Path, options: RerunOptions) -> Result<Self> {
-        let stream = builder().save(path).map_err(|e| write_error(path, e))?;
-        Ok(Self::new(path.to_path_buf(), options, stream))
+        Self::save_named(path, path, options)
+    }
+
+    /// Writes the `.rrd` file at `write_path`, naming `name` in errors (the target of a
+    /// temporary file being written). Every write error is reported ([`rrd_file`]).
+    pub fn save_named(write_path: &Path, name: &Path, options: RerunOptions) -> Result<Self> {
+        let (sink, handle) = rrd_file::create(write_path).map_err(|e| write_error(name, e))?;
+        let stream = builder().buffered().map_err(|e| write_error(name, e))?;
+        stream.set_sink(Box::new(sink));
+        let mut recorder = Self::new(name.to_path_buf(), options, stream);
+        recorder.file = Some(handle);
+        Ok(recorder)
     }
 
     /// Spawns a Rerun viewer (the `rerun` executable on `PATH`), or uses the one already
-    /// listening on the default port, and streams the run to it.
+    /// listening on the default port, and streams the run to it. Fails within
+    /// [`VIEWER_CONNECT_TIMEOUT`] if no viewer starts listening.
     pub fn spawn(options: RerunOptions) -> Result<Self> {
         let target = PathBuf::from("<rerun spawn>");
         let stream = builder().spawn().map_err(|e| write_error(&target, e))?;
+        if let Err(reason) = wait_for_listener(DEFAULT_VIEWER_ADDRESS, VIEWER_CONNECT_TIMEOUT) {
+            return Err(write_error(
+                &target,
+                format!("the viewer started but {reason}"),
+            ));
+        }
         Ok(Self::new(target, options, stream))
     }
 
@@ -224,22 +256,38 @@ impl RerunRecorder {
     /// `rerun+http://host:port/proxy`) or a full `rerun+http://…/proxy` URL; `None` for the
     /// default, `rerun+http://127.0.0.1:9876/proxy`.
     pub fn connect(addr: Option<&str>, options: RerunOptions) -> Result<Self> {
-        let (target, result) = match addr {
-            Some(addr) => {
-                let url = if addr.contains("://") {
-                    addr.to_owned()
-                } else {
-                    format!("rerun+http://{addr}/proxy")
-                };
-                (
-                    PathBuf::from(format!("<rerun {url}>")),
-                    builder().connect_grpc_opts(url),
-                )
-            }
-            None => (PathBuf::from("<rerun connect>"), builder().connect_grpc()),
+        let url = match addr {
+            Some(a) if a.contains("://") => a.to_owned(),
+            Some(a) => format!("rerun+http://{a}/proxy"),
+            None => format!("rerun+http://{DEFAULT_VIEWER_ADDRESS}/proxy"),
         };
-        let stream = result.map_err(|e| write_error(&target, e))?;
+        let target = match addr {
+            Some(_) => PathBuf::from(format!("<rerun {url}>")),
+            None => PathBuf::from("<rerun connect>"),
+        };
+        // Rerun's client retries a connection forever and blocks the logging once its queue
+        // is full, so a viewer that is not there would hang the run: ask first, before a
+        // stream exists (dropping an unconnected one waits for its own connect timeout).
+        if let Err(reason) = wait_for_listener(&host_port(&url), VIEWER_CONNECT_TIMEOUT) {
+            return Err(write_error(
+                &target,
+                format!("{reason} (start a viewer with `rerun`, or save the recording with --rerun save=FILE.rrd)"),
+            ));
+        }
+        let stream = builder()
+            .connect_grpc_opts(url)
+            .map_err(|e| write_error(&target, e))?;
         Ok(Self::new(target, options, stream))
+    }
+
+    /// Whether `finish` completed the file, or delivered everything to the viewer.
+    pub fn is_complete(&self) -> bool {
+        self.complete
+    }
+
+    /// What went wrong with a viewer without failing the run.
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
     }
 
     /// The recorder around a fresh stream.
@@ -251,6 +299,9 @@ impl RerunRecorder {
             options,
             stream: Some(stream),
             run: None,
+            file: None,
+            complete: false,
+            warnings: Vec::new(),
         }
     }
 
@@ -582,11 +633,41 @@ impl Recorder for RerunRecorder {
                 .map_err(|e| self.error(e))
         });
         // Whatever failed above, what was logged is flushed and the sink closed, which writes
-        // the .rrd footer.
-        let flushed = stream.flush_blocking().map_err(|e| self.error(e));
-        stream.disconnect();
-        drop(stream);
-        result.and(flushed)
+        // the .rrd footer. Both waits are bounded: a viewer cannot hold the run.
+        let flushed = stream.flush_with_timeout(VIEWER_FLUSH_TIMEOUT);
+        let closed = close_within(stream, VIEWER_FLUSH_TIMEOUT);
+        match &self.file {
+            Some(file) => {
+                // The file's own error, if it has one, says what the OS said.
+                let written = match (file.finish(), flushed) {
+                    (Err(e), _) => Err(self.error(e)),
+                    (Ok(()), Err(e)) => Err(self.error(e)),
+                    (Ok(()), Ok(())) => Ok(()),
+                };
+                let result = result.and(written);
+                self.complete = result.is_ok();
+                result
+            }
+            None => {
+                // A viewer that went away loses what was sent after; the run and the other
+                // outputs are not at fault, so this is a warning.
+                if let Err(e) = flushed {
+                    self.warnings.push(format!(
+                        "{}: the viewer did not take everything ({e}); what was logged after it went away is lost",
+                        self.target.display()
+                    ));
+                }
+                if !closed {
+                    self.warnings.push(format!(
+                        "{}: the connection did not close within {} s; left to close at exit",
+                        self.target.display(),
+                        VIEWER_FLUSH_TIMEOUT.as_secs()
+                    ));
+                }
+                self.complete = result.is_ok() && self.warnings.is_empty();
+                result
+            }
+        }
     }
 }
 
@@ -607,6 +688,10 @@ impl RerunRecorder {
         run.sample_count += 1;
         if run.series.len() >= FLUSH_ROWS {
             self.flush_series(stream, run)?;
+            // A file that cannot be written stops the run now rather than at its end.
+            if let Some(e) = self.file.as_ref().and_then(RrdFileHandle::error) {
+                return Err(self.error(e));
+            }
         }
         if index.is_multiple_of(POSE_DECIMATION) {
             self.log_view(stream, run, sample)?;
@@ -623,6 +708,75 @@ impl std::fmt::Debug for RerunRecorder {
             .field("finished", &self.stream.is_none())
             .field("samples", &self.run.as_ref().map(|r| r.sample_count))
             .finish_non_exhaustive()
+    }
+}
+
+/// The address a viewer listens on by default.
+const DEFAULT_VIEWER_ADDRESS: &str = "127.0.0.1:9876";
+
+/// `host:port` of a `rerun+http://host:port/proxy` URL (port 9876 if none).
+fn host_port(url: &str) -> String {
+    let rest = url.split_once("://").map_or(url, |(_, r)| r);
+    let authority = rest.split('/').next().unwrap_or(rest);
+    if authority
+        .rsplit_once(':')
+        .is_some_and(|(_, p)| p.parse::<u16>().is_ok())
+    {
+        authority.to_string()
+    } else {
+        format!("{authority}:9876")
+    }
+}
+
+/// Waits until something accepts TCP connections at `address`, for at most `timeout`.
+fn wait_for_listener(address: &str, timeout: Duration) -> std::result::Result<(), String> {
+    use std::net::{TcpStream, ToSocketAddrs};
+    let start = std::time::Instant::now();
+    let addrs: Vec<_> = address
+        .to_socket_addrs()
+        .map_err(|e| format!("{address} is not an address ({e})"))?
+        .collect();
+    loop {
+        let mut last = None;
+        for a in &addrs {
+            // Each attempt ends by the deadline, so the whole wait stays within `timeout`.
+            let left = timeout.saturating_sub(start.elapsed());
+            let attempt = left
+                .min(Duration::from_millis(500))
+                .max(Duration::from_millis(10));
+            match TcpStream::connect_timeout(a, attempt) {
+                Ok(_) => return Ok(()),
+                Err(e) => last = Some(e),
+            }
+        }
+        if start.elapsed() + Duration::from_millis(100) >= timeout {
+            return Err(match last {
+                Some(e) => format!(
+                    "no viewer is listening at {address} (tried for {} s: {e})",
+                    timeout.as_secs()
+                ),
+                None => format!("{address} resolves to no address"),
+            });
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+/// Closes `stream` (which drops its sink: for a viewer, Rerun's client waits for it without
+/// a bound) on another thread, waiting at most `timeout`; whether it closed.
+fn close_within(stream: RecordingStream, timeout: Duration) -> bool {
+    let (done_tx, done_rx) = std::sync::mpsc::channel();
+    let spawned = std::thread::Builder::new()
+        .name("rerun-close".into())
+        .spawn(move || {
+            stream.disconnect();
+            drop(stream);
+            // The receiver may have given up waiting; nothing to do then.
+            let _ = done_tx.send(());
+        });
+    match spawned {
+        Ok(_) => done_rx.recv_timeout(timeout).is_ok(),
+        Err(_) => false,
     }
 }
 

@@ -1,0 +1,104 @@
+//! Helpers shared by the integration tests: the binary, the repository root, and readers of
+//! the files mountsim writes. Each test crate uses a part of them.
+#![allow(dead_code)]
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The repository root.
+pub fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The `mountsim` binary, run from the repository root.
+pub fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_mountsim"));
+    c.current_dir(root());
+    c
+}
+
+/// Runs the binary with `args` to the end.
+pub fn mountsim(args: &[&str]) -> Output {
+    bin().args(args).output().expect("the binary runs")
+}
+
+/// Standard error as text.
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// The files in `dir`, sorted by name.
+pub fn entries(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .expect("a folder")
+        .map(|e| {
+            e.expect("an entry")
+                .file_name()
+                .to_string_lossy()
+                .into_owned()
+        })
+        .collect();
+    names.sort();
+    names
+}
+
+/// A whole MCAP file, as the `mcap` crate reads it: its summary, the message counts per
+/// topic, and its metadata records.
+#[derive(Debug)]
+pub struct McapFile {
+    /// Messages per topic.
+    pub counts: BTreeMap<String, u64>,
+    /// Metadata records by name.
+    pub metadata: BTreeMap<String, BTreeMap<String, String>>,
+}
+
+impl McapFile {
+    /// Reads and checks `path`: the summary section is there, every message can be read,
+    /// and the counts of the statistics record equal the messages read.
+    pub fn read(path: &Path) -> Result<McapFile, String> {
+        let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let summary = mcap::Summary::read(&bytes)
+            .map_err(|e| format!("{}: {e}", path.display()))?
+            .ok_or_else(|| format!("{}: no summary section", path.display()))?;
+        let mut counts = BTreeMap::new();
+        for message in mcap::MessageStream::new(&bytes).map_err(|e| e.to_string())? {
+            let message = message.map_err(|e| format!("{}: {e}", path.display()))?;
+            *counts.entry(message.channel.topic.clone()).or_insert(0) += 1;
+        }
+        let stats = summary
+            .stats
+            .as_ref()
+            .ok_or_else(|| format!("{}: no statistics", path.display()))?;
+        let total: u64 = counts.values().sum();
+        if stats.message_count != total {
+            return Err(format!(
+                "{}: statistics count {} messages, the file holds {total}",
+                path.display(),
+                stats.message_count
+            ));
+        }
+        let mut metadata = BTreeMap::new();
+        for index in &summary.metadata_indexes {
+            let m = mcap::read::metadata(&bytes, index).map_err(|e| e.to_string())?;
+            metadata.insert(m.name.clone(), m.metadata);
+        }
+        Ok(McapFile { counts, metadata })
+    }
+
+    /// The `run` record's status (`completed`, `failed`, `interrupted`).
+    pub fn status(&self) -> &str {
+        self.metadata
+            .get("run")
+            .and_then(|m| m.get("status"))
+            .map(String::as_str)
+            .unwrap_or("")
+    }
+}
+
+/// Writes `text` to `dir/name`.
+pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, text).expect("write");
+    path
+}
