@@ -3,13 +3,29 @@
 //! A mount made of repeating cells (aluminium/rubber, or aluminium of two diameters) passes
 //! longitudinal waves only in pass bands and attenuates them in stop bands. mountsim builds
 //! the transfer matrices of segments and cells ([`tmm`]), finds the propagation constant
-//! and the stop bands, computes the transmissibility of finite mounts, and derives lumped
-//! mass-spring chains ([`mount`]) accurate up to a chosen frequency. The conventions and
-//! equations are those of the project's PHYSICS.md; each module's documentation carries the
-//! equations it implements.
+//! and the stop bands, computes the transmissibility of finite mounts, derives lumped
+//! mass-spring chains ([`mount`]) accurate up to a chosen frequency, and simulates an engine
+//! on four such mounts in the time domain ([`sim`]). The conventions and equations are those
+//! of `docs/physics.md` in the repository; each module's documentation carries the equations
+//! it implements.
 //!
-//! The layers, bottom up: [`material`], [`tmm`] and [`mount`] are pure physics (no I/O);
-//! [`scene`] reads files into checked types; [`cli`] and [`plot`] sit on top.
+//! The modules, bottom up:
+//! - [`material`]: materials and their complex modulus (pure physics, no I/O);
+//! - [`tmm`]: transfer matrices of segments and cells, bands, transmissibility (pure physics);
+//! - [`mount`]: mounts of cells and the lumped chains derived from them (pure physics);
+//! - [`disorder`]: randomly perturbed mounts and the localisation factor;
+//! - [`scene`]: the file formats (mount files, scene files), parsed into checked types;
+//! - [`model`]: the checked model of a scene (bodies, mounts, rotors, time settings);
+//! - [`linear`]: its matrices, static equilibrium, steady state and modes;
+//! - [`sim`]: the time loop (rapier for the bodies, own sub-steps for the chains);
+//! - [`record`]: the [`record::Recorder`] trait and the MCAP and Rerun recorders;
+//! - [`metrics`]: what a run reports (RMS, peaks, orders, bands);
+//! - [`study`]: comparisons and regression baselines;
+//! - [`design`]: design studies (spec, candidates, objectives, search, explanation);
+//! - [`plot`]: the figures;
+//! - [`cli`]: the command line, one file per subcommand;
+//! - [`fuzz_entry`]: the entry points of the fuzz targets;
+//! - [`error`]: the error type, which names the file, the field and the reason.
 
 pub mod cli;
 pub mod design;

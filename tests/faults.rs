@@ -729,7 +729,12 @@ fn rss_bytes(pid: u32) -> Option<u64> {
 /// Runs `duration_s` of the standard scene with `--mcap`, sampling the resident memory;
 /// checks that it stays flat after the start and that every channel holds one message per
 /// recorded sample.
-fn long_run(duration_s: f64, growth_bound_bytes: u64) {
+///
+/// The bound: 2 MB of allocator slack, plus what the MCAP writer must keep for the file's
+/// summary section, its chunk and message indexes: under 1 KB per 1 MiB chunk, so a
+/// thousandth of the file. Everything else (the metrics, the chains, the buffers) is of
+/// fixed size; the series the metrics kept before grew by 96 bytes per sample.
+fn long_run(duration_s: f64) {
     let dir = tempfile::tempdir().expect("temp dir");
     let mcap = dir.path().join("long.mcap");
     let mut child = bin()
@@ -769,13 +774,16 @@ fn long_run(duration_s: f64, growth_bound_bytes: u64) {
     let first = settled[0];
     let max = *settled.iter().max().expect("samples");
     let growth = max.saturating_sub(first);
+    let file_bytes = std::fs::metadata(&mcap).expect("the file").len();
+    let growth_bound_bytes = 2_000_000 + file_bytes / 1000;
     eprintln!(
-        "{duration_s} s simulated in {wall:.1} s: RSS {:.1} MB after set-up, at most {:.1} MB, growth {:.2} MB (bound {:.1} MB), {} samples",
+        "{duration_s} s simulated in {wall:.1} s: RSS {:.1} MB after set-up, at most {:.1} MB, growth {:.2} MB (bound {:.1} MB), {} RSS samples, file {:.1} MB",
         first as f64 / 1e6,
         max as f64 / 1e6,
         growth as f64 / 1e6,
         growth_bound_bytes as f64 / 1e6,
-        settled.len()
+        settled.len(),
+        file_bytes as f64 / 1e6
     );
     assert!(
         growth <= growth_bound_bytes,
@@ -793,13 +801,13 @@ fn long_run(duration_s: f64, growth_bound_bytes: u64) {
 #[test]
 fn a_long_run_keeps_its_memory_flat() {
     // 30 s simulated: 300,000 samples; the kept series would add 29 MB.
-    long_run(30.0, 4_000_000);
+    long_run(30.0);
 }
 
 #[test]
 #[ignore = "600 s simulated: about 4.7 GB of MCAP and several minutes; run with --ignored"]
 fn a_600_second_run_keeps_its_memory_flat() {
-    long_run(600.0, 4_000_000);
+    long_run(600.0);
 }
 
 #[test]
@@ -956,4 +964,63 @@ fn absurd_runs_are_refused_before_they_start_with_the_estimate() {
         McapFile::read(&mcap).expect("valid").status(),
         "interrupted"
     );
+}
+
+#[test]
+fn a_plot_of_an_unknown_format_is_refused_before_any_work() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let pdf = s(&dir.path().join("figure.pdf"));
+    let cases: [&[&str]; 6] = [
+        &["bands", MOUNT, "--plot", &pdf],
+        &["frf", MOUNT, "--plot", &pdf],
+        &[
+            "steady",
+            SCENE,
+            "--rpm-range",
+            "1000:6000:10",
+            "--plot",
+            &pdf,
+        ],
+        &[
+            "compare",
+            "scenes/compare-plain-vs-periodic.json",
+            "--plot",
+            &pdf,
+        ],
+        &[
+            "design",
+            "scenes/design-standard.json",
+            "--quiet",
+            "--plot",
+            &pdf,
+        ],
+        &[
+            "disorder",
+            MOUNT,
+            "--sigma",
+            "0.05",
+            "--samples",
+            "100000",
+            "--plot",
+            &pdf,
+        ],
+    ];
+    for args in cases {
+        let start = Instant::now();
+        let o = mountsim(args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert_eq!(
+            err.trim(),
+            format!("error: --plot: the plot's extension must be .svg or .png (got \"{pdf}\")"),
+            "{args:?}"
+        );
+        // The long ones (compare, design, disorder) take many seconds when they run.
+        assert!(
+            start.elapsed() < Duration::from_secs(3),
+            "{args:?}: {:?}",
+            start.elapsed()
+        );
+        assert!(entries(dir.path()).is_empty());
+    }
 }

@@ -98,7 +98,7 @@ pub fn run(args: &BandsArgs) -> Result<()> {
     let grid = args.frequencies.grid()?;
     let lumped_f_max = check_lumped(args.lumped)?;
     let plot_file = match &args.output.plot {
-        Some(p) => Some(OutputFile::prepare(p, args.output.force)?),
+        Some(p) => Some(OutputFile::prepare_plot(p, args.output.force, "--plot")?),
         None => None,
     };
     let mount = read_mount(&args.mount)?;

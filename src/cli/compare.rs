@@ -185,7 +185,7 @@ pub fn run_compare(args: &CompareArgs) -> Result<()> {
         }
     }
     let plot_file = match &args.plot {
-        Some(p) => Some(OutputFile::prepare(p, args.force)?),
+        Some(p) => Some(OutputFile::prepare_plot(p, args.force, "--plot")?),
         None => None,
     };
     let runs: Vec<Result<SceneAnalysis>> = entries

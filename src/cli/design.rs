@@ -298,7 +298,24 @@ pub fn run(args: &DesignArgs) -> Result<()> {
     let candidates_file = prepare(&args.candidates_out)?;
     let mount_file = prepare(&args.out)?;
     let scene_file = prepare(&args.scene_out)?;
-    let plot_file = prepare(&args.plot)?;
+    let plot_file = args
+        .plot
+        .as_ref()
+        .map(|p| OutputFile::prepare_plot(p, args.force, "--plot"))
+        .transpose()?;
+    {
+        // The outputs of one study are files of their own.
+        let outputs: Vec<(&str, &std::path::Path)> = [
+            ("--candidates-out", &args.candidates_out),
+            ("--out", &args.out),
+            ("--scene-out", &args.scene_out),
+            ("--plot", &args.plot),
+        ]
+        .into_iter()
+        .filter_map(|(flag, p)| p.as_deref().map(|p| (flag, p)))
+        .collect();
+        super::output::check_distinct(&outputs)?;
+    }
 
     let started = std::time::Instant::now();
     let candidates = match &args.candidates {

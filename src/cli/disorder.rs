@@ -138,22 +138,7 @@ pub fn run(args: &DisorderArgs) -> Result<()> {
     let grid =
         FrequencyGrid::linear(args.f_min_hz, args.f_max_hz, args.points).map_err(argument_of)?;
     let plot_file = match &args.output.plot {
-        Some(p) => {
-            let ext = p
-                .extension()
-                .map(|e| e.to_string_lossy().to_ascii_lowercase())
-                .unwrap_or_default();
-            if ext != "svg" && ext != "png" {
-                return Err(Error::argument(
-                    "--plot",
-                    format!(
-                        "the plot's extension must be .svg or .png (got \"{}\")",
-                        p.display()
-                    ),
-                ));
-            }
-            Some(OutputFile::prepare(p, args.output.force)?)
-        }
+        Some(p) => Some(OutputFile::prepare_plot(p, args.output.force, "--plot")?),
         None => None,
     };
     let mut mount = read_mount(&args.mount)?;

@@ -1,4 +1,4 @@
-//! `mountsim frf`: the transmissibility of finite mounts (PHYSICS.md section 2), several
+//! `mountsim frf`: the transmissibility of finite mounts (docs/physics.md, section 2), several
 //! overlaid, continuum and optionally lumped.
 
 use std::path::PathBuf;
@@ -108,7 +108,7 @@ pub fn run(args: &FrfArgs) -> Result<()> {
         ));
     }
     let plot_file = match &args.output.plot {
-        Some(p) => Some(OutputFile::prepare(p, args.output.force)?),
+        Some(p) => Some(OutputFile::prepare_plot(p, args.output.force, "--plot")?),
         None => None,
     };
     let kind = match args.kind {

@@ -93,6 +93,27 @@ impl OutputFile {
         })
     }
 
+    /// [`OutputFile::prepare`] for a plot given with `flag`: also checks, before any work,
+    /// that the extension is one the plots are drawn in (`.svg`, `.png`) and that a font
+    /// is found, so that a study does not run to the end to fail on its figure.
+    pub fn prepare_plot(target: &Path, force: bool, flag: &str) -> Result<Self> {
+        let ext = target
+            .extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase())
+            .unwrap_or_default();
+        if ext != "svg" && ext != "png" {
+            return Err(Error::argument(
+                flag,
+                format!(
+                    "the plot's extension must be .svg or .png (got \"{}\")",
+                    target.display()
+                ),
+            ));
+        }
+        crate::plot::ensure_font().map_err(|reason| Error::argument(flag, reason))?;
+        Self::prepare(target, force)
+    }
+
     /// The temporary path to write to.
     pub fn partial_path(&self) -> &Path {
         match &self.partial {

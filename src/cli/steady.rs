@@ -159,7 +159,7 @@ pub fn run(args: &SteadyArgs) -> Result<()> {
         }
     };
     let plot_file = match &args.plot {
-        Some(p) => Some(OutputFile::prepare(p, args.force)?),
+        Some(p) => Some(OutputFile::prepare_plot(p, args.force, "--plot")?),
         None => None,
     };
     let (model, _) = crate::load_scene(&args.scene)?;

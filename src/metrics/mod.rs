@@ -1,4 +1,4 @@
-//! What a run reports (PHYSICS.md section 5): the transmitted acceleration at each mount's
+//! What a run reports (docs/physics.md, section 5): the transmitted acceleration at each mount's
 //! bottom point along its axis, its RMS over the metric window per mount and over all
 //! mounts (`sqrt(mean_i rms_i^2)`), its peak, the dynamic bottom-force RMS, the engine's
 //! acceleration RMS, and harmonic amplitudes by DFT over a whole number of periods.

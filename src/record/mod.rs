@@ -124,7 +124,7 @@ pub enum RunOutcome {
     },
 }
 
-/// An observer of a run (STYLE.md point 7): started once, fed each recorded sample,
+/// An observer of a run (the one interface every output implements): started once, fed each recorded sample,
 /// finished once.
 pub trait Recorder {
     /// Called once before the first sample.
