@@ -96,8 +96,14 @@ fn format_rounded_down(step_s: f64) -> String {
     if !(step_s.is_finite() && step_s > 0.0) {
         return format!("{step_s:.4e}");
     }
-    let scale = 10f64.powf(step_s.log10().floor() - 4.0);
-    format!("{:.4e}", (step_s / scale).floor() * scale)
+    format!("{:.4e}", round_down(step_s, 5))
+}
+
+/// `x > 0` rounded down to `digits` significant digits: a stable step limit quoted or written
+/// so that the value given stays on the stable side.
+pub fn round_down(x: f64, digits: i32) -> f64 {
+    let scale = 10f64.powf(x.log10().floor() - f64::from(digits - 1));
+    (x / scale).floor() * scale
 }
 
 /// The error for a model without static equilibrium: it names the body whose rigid motion

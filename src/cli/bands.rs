@@ -7,7 +7,7 @@ use clap::Args;
 use serde::Serialize;
 
 use super::args::{check_lumped, DampingArg, FrequencyArgs, OutputArgs};
-use super::output::{outln, OutputFile};
+use super::output::{outln, print_json, OutputFile};
 use crate::error::Result;
 use crate::mount::{LumpedChain, LumpingRule, Mount, MountLumping, SegmentLumping};
 use crate::plot::{self, BandSeries};
@@ -159,23 +159,13 @@ pub fn run(args: &BandsArgs) -> Result<()> {
     }
 
     if args.output.json {
-        outln!(
-            "{}",
-            serde_json::to_string_pretty(&report).map_err(json_error)?
-        );
+        print_json(&report)?;
     } else if args.output.csv {
         print_csv(&report)?;
     } else {
         print_table(&mount, &report)?;
     }
     Ok(())
-}
-
-fn json_error(e: serde_json::Error) -> crate::Error {
-    crate::Error::Write {
-        path: "<stdout>".into(),
-        reason: e.to_string(),
-    }
 }
 
 fn analyse(

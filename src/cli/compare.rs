@@ -4,16 +4,13 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::Args;
-use rayon::prelude::*;
-use serde::Serialize;
 
-use super::output::{outln, OutputFile};
+use super::output::{outln, print_json, OutputFile};
 use crate::error::{Error, Result};
 use crate::plot::{self, FrfSeries};
-use crate::scene::read_json;
 use crate::study::{
-    analyse, check, check_applies, read_baseline, run_model, run_scene, Baseline, ComparisonFile,
-    SceneAnalysis,
+    analyse, check, check_applies, read_baseline, run_scene, Baseline, Comparison, SceneAnalysis,
+    ScoredScene,
 };
 
 /// Arguments of `mountsim compare`.
@@ -42,212 +39,36 @@ pub struct CompareArgs {
     pub force: bool,
 }
 
-/// Insertion loss `20 log10(reference / value)`, dB.
-pub fn insertion_loss_db(reference: f64, value: f64) -> f64 {
-    20.0 * (reference / value).log10()
-}
-
-#[derive(Debug, Serialize)]
-struct Scored {
-    #[serde(flatten)]
-    analysis: SceneAnalysis,
-    insertion_loss_db: f64,
-    order_insertion_loss_db: Vec<f64>,
-    octave_insertion_loss_db: Vec<f64>,
-    rpm_band_insertion_loss_db: Vec<f64>,
-    rpm_band_order_insertion_loss_db: Vec<Vec<f64>>,
-}
-
-/// One scene of a comparison: its file, and where it was named (a comparison file's field,
-/// for errors).
-struct Entry {
-    path: PathBuf,
-    named_as: Option<(String, PathBuf)>,
-}
-
-impl Entry {
-    fn context(&self, e: Error) -> Error {
-        match &self.named_as {
-            Some((field, file)) => e.read_as(field, file),
-            None => e,
-        }
-    }
-
-    /// The error for this entry's own field in the comparison, or for the argument.
-    fn refuse(&self, reason: String) -> Error {
-        match &self.named_as {
-            Some((field, file)) => Error::field(file, field.clone(), reason),
-            None => Error::argument(self.path.display().to_string(), reason),
-        }
-    }
-}
-
-/// The scenes of a comparison (the reference first) and the rpm band width.
-fn comparison_entries(args: &CompareArgs) -> Result<(Vec<Entry>, f64)> {
-    if args.files.len() == 1 && args.reference.is_none() {
-        let path = &args.files[0];
-        let file: ComparisonFile = read_json(path)?;
-        if file.scenes.is_empty() {
-            return Err(Error::field(
-                path,
-                "scenes",
-                "lists no scene to compare with the reference",
-            ));
-        }
-        if !(file.rpm_band_width.is_finite() && file.rpm_band_width > 0.0) {
-            return Err(Error::field(
-                path,
-                "rpm_band_width",
-                "must be positive and finite",
-            ));
-        }
-        let named = |field: String, scene: &str| Entry {
-            path: crate::scene::resolve_beside(path, scene),
-            named_as: Some((field, path.clone())),
-        };
-        let reference = named("reference".into(), &file.reference);
-        let mut entries = vec![];
-        for (i, s) in file.scenes.iter().enumerate() {
-            let e = named(format!("scenes[{i}]"), s);
-            if e.path != reference.path {
-                entries.push(e);
-            }
-        }
-        entries.insert(0, reference);
-        for e in &entries {
-            if !e.path.is_file() {
-                return Err(e.refuse(format!("no scene file at {}", e.path.display())));
-            }
-        }
-        Ok((entries, file.rpm_band_width))
+/// Runs `mountsim compare`.
+pub fn run_compare(args: &CompareArgs) -> Result<()> {
+    let mut comparison = if args.files.len() == 1 && args.reference.is_none() {
+        Comparison::from_file(&args.files[0])?
     } else {
-        let reference = args.reference.clone().ok_or_else(|| {
+        let reference = args.reference.as_ref().ok_or_else(|| {
             Error::argument(
                 "--reference",
                 "give the reference scene when comparing scene files",
             )
         })?;
-        let mut entries = vec![Entry {
-            path: reference.clone(),
-            named_as: None,
-        }];
-        entries.extend(
-            args.files
-                .iter()
-                .filter(|p| **p != reference)
-                .map(|p| Entry {
-                    path: p.clone(),
-                    named_as: None,
-                }),
-        );
-        Ok((entries, 500.0))
-    }
-}
-
-/// Runs `mountsim compare`.
-pub fn run_compare(args: &CompareArgs) -> Result<()> {
-    let (entries, width) = comparison_entries(args)?;
-    let width = args.rpm_band_width.unwrap_or(width);
-    if !(width.is_finite() && width > 0.0) {
-        return Err(Error::argument(
-            "--rpm-band-width",
-            format!("must be positive and finite (got {width})"),
-        ));
-    }
-    // Every scene is read and checked before any runs, and each must be comparable with the
-    // reference: the same kind of speed (steady or run-up) and the same orders.
-    let mut models = Vec::with_capacity(entries.len());
-    for e in &entries {
-        let (model, _) = crate::load_scene(&e.path).map_err(|err| e.context(err))?;
-        models.push(crate::study::with_test_window(model, args.test_duration));
-    }
-    let reference = entries[0].path.clone();
-    let reference_model = &models[0];
-    let kind = |steady: bool| if steady { "steady" } else { "a run-up" };
-    for (e, m) in entries.iter().zip(&models).skip(1) {
-        let (steady, reference_steady) =
-            (m.speed.is_constant(), reference_model.speed.is_constant());
-        if steady != reference_steady {
-            return Err(e.refuse(format!(
-                "{} is {} and the reference is {}: compare steady scenes with steady ones and run-ups with run-ups",
-                e.path.display(),
-                kind(steady),
-                kind(reference_steady)
-            )));
+        Comparison::from_paths(reference, &args.files)
+    };
+    if let Some(width) = args.rpm_band_width {
+        if !(width.is_finite() && width > 0.0) {
+            return Err(Error::argument(
+                "--rpm-band-width",
+                format!("must be positive and finite (got {width})"),
+            ));
         }
-        if m.orders() != reference_model.orders() {
-            return Err(e.refuse(format!(
-                "{} has the orders {:?} and the reference {:?}: the insertion loss per order needs the same orders",
-                e.path.display(),
-                m.orders(),
-                reference_model.orders()
-            )));
-        }
+        comparison.band_width_rpm = width;
     }
+    let models = comparison.load(args.test_duration)?;
     let plot_file = match &args.plot {
         Some(p) => Some(OutputFile::prepare_plot(p, args.force, "--plot")?),
         None => None,
     };
-    let runs: Vec<Result<SceneAnalysis>> = entries
-        .par_iter()
-        .zip(models)
-        .map(|(e, model)| run_model(&e.path, model).map(|r| analyse(&r, width)))
-        .collect();
-    let analyses = runs.into_iter().collect::<Result<Vec<_>>>()?;
-    let r = analyses[0].clone();
-    let scored: Vec<Scored> = analyses
-        .into_iter()
-        .map(|a| {
-            let il = insertion_loss_db(
-                r.summary.transmitted_rms_m_s2,
-                a.summary.transmitted_rms_m_s2,
-            );
-            let order_il = a
-                .orders
-                .iter()
-                .zip(&r.orders)
-                .map(|(x, y)| insertion_loss_db(y.rms_m_s2, x.rms_m_s2))
-                .collect();
-            let octave_il = a
-                .octave_bands
-                .iter()
-                .zip(&r.octave_bands)
-                .map(|(x, y)| insertion_loss_db(y.rms_m_s2, x.rms_m_s2))
-                .collect();
-            let band_pairs: Vec<_> = a
-                .rpm_bands
-                .iter()
-                .filter_map(|b| {
-                    r.rpm_bands
-                        .iter()
-                        .find(|rb| rb.lower_rpm == b.lower_rpm)
-                        .map(|rb| (b, rb))
-                })
-                .collect();
-            let band_il = band_pairs
-                .iter()
-                .map(|(b, rb)| insertion_loss_db(rb.rms_m_s2, b.rms_m_s2))
-                .collect();
-            let band_order_il = band_pairs
-                .iter()
-                .map(|(b, rb)| {
-                    b.order_rms_m_s2
-                        .iter()
-                        .zip(&rb.order_rms_m_s2)
-                        .map(|(x, y)| insertion_loss_db(*y, *x))
-                        .collect()
-                })
-                .collect();
-            Scored {
-                analysis: a,
-                insertion_loss_db: il,
-                order_insertion_loss_db: order_il,
-                octave_insertion_loss_db: octave_il,
-                rpm_band_insertion_loss_db: band_il,
-                rpm_band_order_insertion_loss_db: band_order_il,
-            }
-        })
-        .collect();
+    let report = comparison.run(models)?;
+    let reference = comparison.reference().to_path_buf();
+    let scored = &report.scenes;
 
     if let Some(file) = plot_file {
         let series: Vec<FrfSeries> = scored
@@ -295,16 +116,13 @@ pub fn run_compare(args: &CompareArgs) -> Result<()> {
     }
 
     if args.json {
-        let v =
-            serde_json::json!({ "reference": reference.display().to_string(), "scenes": scored });
-        let text = serde_json::to_string_pretty(&v).map_err(|e| Error::Write {
-            path: "<stdout>".into(),
-            reason: e.to_string(),
-        })?;
-        outln!("{text}");
+        // Through a JSON value, whose keys are sorted, as the command has always printed.
+        let value =
+            serde_json::to_value(&report).map_err(|e| Error::Stdout(std::io::Error::other(e)))?;
+        print_json(&value)?;
         return Ok(());
     }
-    print_tables(&reference, &scored)?;
+    print_tables(&reference, scored)?;
     Ok(())
 }
 
@@ -315,7 +133,7 @@ fn label(a: &SceneAnalysis) -> String {
         .unwrap_or_else(|| a.scene.clone())
 }
 
-fn print_tables(reference: &Path, scored: &[Scored]) -> Result<()> {
+fn print_tables(reference: &Path, scored: &[ScoredScene]) -> Result<()> {
     outln!("reference: {}", reference.display());
     let orders: Vec<f64> = scored
         .first()
@@ -434,7 +252,7 @@ pub fn run_check(args: &CheckArgs) -> Result<ExitCode> {
     if args.update {
         let file = OutputFile::prepare(&args.baseline, true)?;
         let run = run_scene(&args.scene, args.test_duration)?;
-        let analysis = analyse(&run, 500.0);
+        let analysis = analyse(&run, crate::study::RPM_BAND_WIDTH);
         let baseline =
             Baseline {
                 scene: crate::study::scene_file_name_of(&args.scene),
@@ -474,19 +292,12 @@ pub fn run_check(args: &CheckArgs) -> Result<ExitCode> {
     // Reproduce the baseline's run: its duration and window.
     let model = model.with_duration(baseline.duration_s, baseline.metrics_from_s);
     let run = crate::study::run_model(&args.scene, model)?;
-    let analysis = analyse(&run, 500.0);
+    let analysis = analyse(&run, crate::study::RPM_BAND_WIDTH);
     let rtol = args.rtol.unwrap_or(baseline.rtol);
     let rows = check(&baseline, &args.baseline, &args.scene, &analysis, rtol)?;
     let failed = rows.iter().filter(|r| !r.pass).count();
     if args.json {
-        let text = serde_json::to_string_pretty(
-            &serde_json::json!({ "rtol": rtol, "failed": failed, "rows": rows }),
-        )
-        .map_err(|e| Error::Write {
-            path: "<stdout>".into(),
-            reason: e.to_string(),
-        })?;
-        outln!("{text}");
+        print_json(&serde_json::json!({ "rtol": rtol, "failed": failed, "rows": rows }))?;
     } else {
         outln!(
             "{:<44} {:>16} {:>16} {:>10}  result",

@@ -7,7 +7,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
-use super::output::{outln, OutputFile};
+use super::output::{outln, print_json, OutputFile};
 use crate::design::candidate::{binding, model_with_mount, variables_at_bounds};
 use crate::design::explain::{comparison, dynamics, order_ranges, MountDynamics, OrderRange};
 use crate::design::objective::{adaptive_rpm_grid, resonances};
@@ -520,17 +520,13 @@ pub fn run(args: &DesignArgs) -> Result<()> {
             // stable, with a margin of 10 %, rounded down to two digits.
             let (_, model) = model_with_mount(&problem, &best_file)?;
             let (body_dt, chain_dt) = LinearModel::assemble(&model).stable_steps()?;
-            let two_digits_down = |x: f64| {
-                let scale = 10f64.powf(x.log10().floor() - 1.0);
-                (x / scale).floor() * scale
-            };
             if scene.time.dt_s > 0.9 * body_dt {
                 // A whole number of steps per recorded sample.
                 let per_sample = (1.0 / (scene.time.record_rate_hz * 0.9 * body_dt)).ceil();
                 scene.time.dt_s = 1.0 / (scene.time.record_rate_hz * per_sample);
             }
             if scene.time.chain_substep_max_s > 0.9 * chain_dt {
-                scene.time.chain_substep_max_s = two_digits_down(0.9 * chain_dt);
+                scene.time.chain_substep_max_s = crate::round_down(0.9 * chain_dt, 2);
             }
             // The scene must load as written (its mount file is in place by now).
             let check_path = scene_out.partial_path().to_path_buf();
@@ -600,11 +596,7 @@ pub fn run(args: &DesignArgs) -> Result<()> {
             binding: &binding_now,
             beats_every_baseline: beats_all,
         };
-        let text = serde_json::to_string_pretty(&report).map_err(|e| Error::Write {
-            path: "<stdout>".into(),
-            reason: e.to_string(),
-        })?;
-        outln!("{text}");
+        print_json(&report)?;
         return Ok(());
     }
 

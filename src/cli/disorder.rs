@@ -14,7 +14,7 @@ use serde::Serialize;
 
 use super::args::{DampingArg, OutputArgs};
 use super::bands::describe_mount;
-use super::output::{outln, OutputFile};
+use super::output::{outln, print_json, OutputFile};
 use crate::disorder::{
     ensemble, Disorder, DisorderError, Distribution, Ensemble, EnsembleParameters, EnsemblePoint,
     FrequencyGrid,
@@ -217,11 +217,7 @@ pub fn run(args: &DisorderArgs) -> Result<()> {
     }
 
     if args.output.json {
-        let text = serde_json::to_string_pretty(&report).map_err(|e| Error::Write {
-            path: "<stdout>".into(),
-            reason: e.to_string(),
-        })?;
-        outln!("{text}");
+        print_json(&report)?;
     } else if args.output.csv {
         print_csv(&report)?;
     } else {

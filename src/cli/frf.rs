@@ -8,7 +8,7 @@ use serde::Serialize;
 
 use super::args::{check_lumped, DampingArg, EndArg, FrequencyArgs, OutputArgs};
 use super::bands::describe_mount;
-use super::output::{outln, OutputFile};
+use super::output::{outln, print_json, OutputFile};
 use crate::error::{Error, Result};
 use crate::mount::{LumpedChain, LumpingRule, MountLumping, SegmentLumping};
 use crate::plot::{self, FrfSeries};
@@ -201,11 +201,7 @@ pub fn run(args: &FrfArgs) -> Result<()> {
     }
 
     if args.output.json {
-        let text = serde_json::to_string_pretty(&report).map_err(|e| Error::Write {
-            path: "<stdout>".into(),
-            reason: e.to_string(),
-        })?;
-        outln!("{text}");
+        print_json(&report)?;
     } else {
         print_rows(&report, args.output.csv)?;
     }

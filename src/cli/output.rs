@@ -25,6 +25,16 @@ pub(crate) use outln;
 
 use crate::error::{Error, Result};
 
+/// Prints `value` as pretty JSON on standard output (the `--json` of every command).
+pub fn print_json(value: &impl serde::Serialize) -> Result<()> {
+    // Serialising the reports cannot fail (non-finite numbers become null); should it, the
+    // output is what is at fault.
+    let text =
+        serde_json::to_string_pretty(value).map_err(|e| Error::Stdout(std::io::Error::other(e)))?;
+    outln!("{text}");
+    Ok(())
+}
+
 /// An output file being prepared: checked before any work (the folder exists and is
 /// writable, the target is not a folder and does not exist unless `force`), written to a
 /// temporary sibling, and moved into place by [`OutputFile::commit`]. Dropped without a

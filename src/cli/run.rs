@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use super::output::{check_distinct, outln, OutputFile};
+use super::output::{check_distinct, outln, print_json, OutputFile};
 use super::signals;
 use crate::error::{Error, Result};
 use crate::metrics::{MetricsRecorder, RunSummary, SharedMetrics};
@@ -344,11 +344,7 @@ pub fn run(args: &RunArgs) -> Result<RunSummary> {
     }
     let summary = metrics.summary();
     if args.json {
-        let text = serde_json::to_string_pretty(&summary).map_err(|e| Error::Write {
-            path: "<stdout>".into(),
-            reason: e.to_string(),
-        })?;
-        outln!("{text}");
+        print_json(&summary)?;
     } else {
         print_summary(&args.scene.display().to_string(), &summary)?;
     }

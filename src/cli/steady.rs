@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use clap::Args;
 use serde::Serialize;
 
-use super::output::{outln, OutputFile};
+use super::output::{outln, print_json, OutputFile};
 use crate::error::{Error, Result};
 use crate::linear::{LinearModel, SteadyPoint};
 use crate::model::Model;
@@ -202,12 +202,7 @@ pub fn run(args: &SteadyArgs) -> Result<()> {
         eprintln!("wrote {}", path.display());
     }
     if args.json {
-        let text = serde_json::to_string_pretty(&serde_json::json!({ "points": reports }))
-            .map_err(|e| Error::Write {
-                path: "<stdout>".into(),
-                reason: e.to_string(),
-            })?;
-        outln!("{text}");
+        print_json(&serde_json::json!({ "points": reports }))?;
     } else {
         let orders = model.orders();
         let mut header = format!("{:>8} {:>14}", "rpm", "RMS m/s^2");
@@ -299,14 +294,7 @@ pub fn run_modes(args: &ModesArgs) -> Result<()> {
     let linear = LinearModel::assemble(&model);
     let list = modes(&model, &linear, args.f_max);
     if args.json {
-        let text =
-            serde_json::to_string_pretty(&serde_json::json!({ "modes": list })).map_err(|e| {
-                Error::Write {
-                    path: "<stdout>".into(),
-                    reason: e.to_string(),
-                }
-            })?;
-        outln!("{text}");
+        print_json(&serde_json::json!({ "modes": list }))?;
     } else {
         outln!("{:>4} {:>12} {:>10}  dominant motion", "#", "f Hz", "zeta");
         for (i, m) in list.iter().enumerate() {

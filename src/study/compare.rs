@@ -1,10 +1,12 @@
-//! Running scenes and analysing their records for comparison.
+//! Comparisons of scenes: a reference and the scenes compared with it, read from a
+//! comparison file or given as paths, checked together before any runs, run in parallel,
+//! analysed (orders, octave bands, rpm bands) and scored by insertion loss.
 
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::metrics::{
     octave_bands, order_rms, rpm_bands, MetricsRecorder, OctaveBand, RpmBand, RunSummary,
 };
@@ -24,13 +26,17 @@ pub struct ComparisonFile {
     /// The scenes compared with it (relative to this file's folder); the reference may be
     /// among them or not.
     pub scenes: Vec<String>,
-    /// Width of the rpm bands for run-ups, rpm. Default 500.
+    /// Width of the rpm bands for run-ups, rpm. Default [`RPM_BAND_WIDTH`].
     #[serde(default = "default_band")]
     pub rpm_band_width: f64,
 }
 
+/// The width of the rpm bands a run-up is summarised in unless a comparison says otherwise,
+/// rpm.
+pub const RPM_BAND_WIDTH: f64 = 500.0;
+
 fn default_band() -> f64 {
-    500.0
+    RPM_BAND_WIDTH
 }
 
 /// A finished run of one scene: its model and what its metrics recorder kept.
@@ -140,5 +146,249 @@ pub fn analyse(run: &SceneRun, band_width_rpm: f64) -> SceneAnalysis {
         } else {
             rpm_bands(m, band_width_rpm, &orders)
         },
+    }
+}
+
+/// Insertion loss `20 log10(reference / value)`, dB: how much less reaches the receiver than
+/// with the reference.
+pub fn insertion_loss_db(reference: f64, value: f64) -> f64 {
+    20.0 * (reference / value).log10()
+}
+
+/// One scene of a comparison: its file, and where it was named (a comparison file's field),
+/// for errors.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ComparisonEntry {
+    /// The scene file.
+    pub path: PathBuf,
+    /// The field and the comparison file that named it; `None` when given directly.
+    pub named_as: Option<(String, PathBuf)>,
+}
+
+impl ComparisonEntry {
+    /// An error about the scene file, with where it was named.
+    fn context(&self, e: Error) -> Error {
+        match &self.named_as {
+            Some((field, file)) => e.read_as(field, file),
+            None => e,
+        }
+    }
+
+    /// The error for this entry's own field in the comparison, or for the path given.
+    fn refuse(&self, reason: String) -> Error {
+        match &self.named_as {
+            Some((field, file)) => Error::field(file, field.clone(), reason),
+            None => Error::argument(self.path.display().to_string(), reason),
+        }
+    }
+}
+
+/// A comparison of scenes with a reference: the reference first, then the others, and the
+/// width of the rpm bands run-ups are summarised in.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Comparison {
+    /// The scenes, the reference first.
+    pub entries: Vec<ComparisonEntry>,
+    /// Width of the rpm bands of run-ups, rpm.
+    pub band_width_rpm: f64,
+}
+
+/// One scene's analysis and its insertion losses against the reference.
+#[derive(Debug, Clone, Serialize)]
+pub struct ScoredScene {
+    /// What the run gave.
+    #[serde(flatten)]
+    pub analysis: SceneAnalysis,
+    /// Overall, dB.
+    pub insertion_loss_db: f64,
+    /// Per order, dB.
+    pub order_insertion_loss_db: Vec<f64>,
+    /// Per octave band, dB.
+    pub octave_insertion_loss_db: Vec<f64>,
+    /// Per rpm band (run-ups), dB.
+    pub rpm_band_insertion_loss_db: Vec<f64>,
+    /// Per rpm band and order (run-ups), dB.
+    pub rpm_band_order_insertion_loss_db: Vec<Vec<f64>>,
+}
+
+/// What a comparison gives: every scene scored against the reference (itself first).
+#[derive(Debug, Clone, Serialize)]
+pub struct ComparisonReport {
+    /// The reference scene file.
+    pub reference: String,
+    /// Every scene, the reference first.
+    pub scenes: Vec<ScoredScene>,
+}
+
+impl Comparison {
+    /// The comparison a comparison file describes; every scene it names must exist.
+    pub fn from_file(path: &Path) -> Result<Self> {
+        let file: ComparisonFile = crate::scene::read_json(path)?;
+        if file.scenes.is_empty() {
+            return Err(Error::field(
+                path,
+                "scenes",
+                "lists no scene to compare with the reference",
+            ));
+        }
+        if !(file.rpm_band_width.is_finite() && file.rpm_band_width > 0.0) {
+            return Err(Error::field(
+                path,
+                "rpm_band_width",
+                "must be positive and finite",
+            ));
+        }
+        let named = |field: String, scene: &str| ComparisonEntry {
+            path: crate::scene::resolve_beside(path, scene),
+            named_as: Some((field, path.to_path_buf())),
+        };
+        let reference = named("reference".into(), &file.reference);
+        let mut entries = vec![];
+        for (i, s) in file.scenes.iter().enumerate() {
+            let e = named(format!("scenes[{i}]"), s);
+            if e.path != reference.path {
+                entries.push(e);
+            }
+        }
+        entries.insert(0, reference);
+        for e in &entries {
+            if !e.path.is_file() {
+                return Err(e.refuse(format!("no scene file at {}", e.path.display())));
+            }
+        }
+        Ok(Comparison {
+            entries,
+            band_width_rpm: file.rpm_band_width,
+        })
+    }
+
+    /// The comparison of scene files with `reference` (which may be among them).
+    pub fn from_paths(reference: &Path, scenes: &[PathBuf]) -> Self {
+        let mut entries = vec![ComparisonEntry {
+            path: reference.to_path_buf(),
+            named_as: None,
+        }];
+        entries.extend(scenes.iter().filter(|p| p.as_path() != reference).map(|p| {
+            ComparisonEntry {
+                path: p.clone(),
+                named_as: None,
+            }
+        }));
+        Comparison {
+            entries,
+            band_width_rpm: RPM_BAND_WIDTH,
+        }
+    }
+
+    /// The reference scene file.
+    pub fn reference(&self) -> &Path {
+        &self.entries[0].path
+    }
+
+    /// Reads and checks every scene before any runs: each loads, and each is comparable with
+    /// the reference (the same kind of speed, steady or run-up, and the same orders). With
+    /// `test_duration`, the scenes' shortened test windows.
+    pub fn load(&self, test_duration: bool) -> Result<Vec<Model>> {
+        let mut models = Vec::with_capacity(self.entries.len());
+        for e in &self.entries {
+            let (model, _) = crate::load_scene(&e.path).map_err(|err| e.context(err))?;
+            models.push(with_test_window(model, test_duration));
+        }
+        let reference_model = &models[0];
+        let kind = |steady: bool| if steady { "steady" } else { "a run-up" };
+        for (e, m) in self.entries.iter().zip(&models).skip(1) {
+            let (steady, reference_steady) =
+                (m.speed.is_constant(), reference_model.speed.is_constant());
+            if steady != reference_steady {
+                return Err(e.refuse(format!(
+                    "{} is {} and the reference is {}: compare steady scenes with steady ones and run-ups with run-ups",
+                    e.path.display(),
+                    kind(steady),
+                    kind(reference_steady)
+                )));
+            }
+            if m.orders() != reference_model.orders() {
+                return Err(e.refuse(format!(
+                    "{} has the orders {:?} and the reference {:?}: the insertion loss per order needs the same orders",
+                    e.path.display(),
+                    m.orders(),
+                    reference_model.orders()
+                )));
+            }
+        }
+        Ok(models)
+    }
+
+    /// Runs the loaded `models` (from [`Comparison::load`]) in parallel and scores each
+    /// against the reference.
+    pub fn run(&self, models: Vec<Model>) -> Result<ComparisonReport> {
+        use rayon::prelude::*;
+        let width = self.band_width_rpm;
+        let runs: Vec<Result<SceneAnalysis>> = self
+            .entries
+            .par_iter()
+            .zip(models)
+            .map(|(e, model)| run_model(&e.path, model).map(|r| analyse(&r, width)))
+            .collect();
+        let analyses = runs.into_iter().collect::<Result<Vec<_>>>()?;
+        let reference = analyses[0].clone();
+        Ok(ComparisonReport {
+            reference: self.reference().display().to_string(),
+            scenes: analyses.into_iter().map(|a| score(&reference, a)).collect(),
+        })
+    }
+}
+
+/// Scores `a` against `reference`: the insertion loss overall, per order, per octave band,
+/// and per rpm band (overall and per order) where both have the band.
+pub fn score(reference: &SceneAnalysis, a: SceneAnalysis) -> ScoredScene {
+    let r = reference;
+    let il = insertion_loss_db(
+        r.summary.transmitted_rms_m_s2,
+        a.summary.transmitted_rms_m_s2,
+    );
+    let order_il = a
+        .orders
+        .iter()
+        .zip(&r.orders)
+        .map(|(x, y)| insertion_loss_db(y.rms_m_s2, x.rms_m_s2))
+        .collect();
+    let octave_il = a
+        .octave_bands
+        .iter()
+        .zip(&r.octave_bands)
+        .map(|(x, y)| insertion_loss_db(y.rms_m_s2, x.rms_m_s2))
+        .collect();
+    let band_pairs: Vec<_> = a
+        .rpm_bands
+        .iter()
+        .filter_map(|b| {
+            r.rpm_bands
+                .iter()
+                .find(|rb| rb.lower_rpm == b.lower_rpm)
+                .map(|rb| (b, rb))
+        })
+        .collect();
+    let band_il = band_pairs
+        .iter()
+        .map(|(b, rb)| insertion_loss_db(rb.rms_m_s2, b.rms_m_s2))
+        .collect();
+    let band_order_il = band_pairs
+        .iter()
+        .map(|(b, rb)| {
+            b.order_rms_m_s2
+                .iter()
+                .zip(&rb.order_rms_m_s2)
+                .map(|(x, y)| insertion_loss_db(*y, *x))
+                .collect()
+        })
+        .collect();
+    ScoredScene {
+        analysis: a,
+        insertion_loss_db: il,
+        order_insertion_loss_db: order_il,
+        octave_insertion_loss_db: octave_il,
+        rpm_band_insertion_loss_db: band_il,
+        rpm_band_order_insertion_loss_db: band_order_il,
     }
 }

@@ -10,6 +10,7 @@ pub use baseline::{
     scene_file_name as scene_file_name_of, Baseline, CheckRow,
 };
 pub use compare::{
-    analyse, run_model, run_scene, with_test_window, ComparisonFile, OrderResult, SceneAnalysis,
-    SceneRun,
+    analyse, insertion_loss_db, run_model, run_scene, score, with_test_window, Comparison,
+    ComparisonEntry, ComparisonFile, ComparisonReport, OrderResult, SceneAnalysis, SceneRun,
+    ScoredScene, RPM_BAND_WIDTH,
 };
