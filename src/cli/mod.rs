@@ -7,6 +7,7 @@ mod compare;
 mod design;
 mod disorder;
 mod frf;
+mod material;
 mod output;
 mod run;
 pub mod signals;
@@ -54,6 +55,8 @@ pub enum Command {
     Merge(design::MergeArgs),
     /// Randomly perturbed mounts: transmissibility percentiles and the localisation factor.
     Disorder(disorder::DisorderArgs),
+    /// The material laws of a mount: Prony terms, E'(f) and eta(f) against the fit's target.
+    Material(material::MaterialArgs),
 }
 
 /// Runs a parsed command line.
@@ -87,6 +90,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Design(args) => design::run(&args)?,
         Command::Merge(args) => design::run_merge(&args)?,
         Command::Disorder(args) => disorder::run(&args)?,
+        Command::Material(args) => material::run(&args)?,
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -192,6 +192,21 @@ pub fn ensemble(
              recurrence does not model; use none or hysteretic",
         ));
     }
+    if let Some(i) = mount
+        .cell()
+        .iter()
+        .position(|s| s.material.is_viscoelastic())
+    {
+        return Err(DisorderError::new(
+            "mount",
+            format!(
+                "cell[{i}].material \"{}\" is viscoelastic: its modulus depends on frequency, which the \
+                 ensemble's frequency recurrence does not model yet; give the ensemble a \
+                 hysteretic material",
+                mount.cell()[i].material.name
+            ),
+        ));
+    }
     let cells = mount.cells();
     let per_cell = mount.cell().len();
     let segment_bytes = samples

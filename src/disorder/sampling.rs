@@ -200,7 +200,7 @@ impl RelativeDeviation {
         let mut out = segment.clone();
         out.length_m = segment.length_m * (1.0 + self.length);
         out.diameter_m = segment.diameter_m * (1.0 + self.diameter);
-        out.material.youngs_modulus_pa = segment.material.youngs_modulus_pa * (1.0 + self.modulus);
+        out.material = segment.material.with_modulus_scaled(1.0 + self.modulus);
         out
     }
 }

@@ -190,10 +190,18 @@ impl Model {
                 }
             };
             let (file, mount_path) = mount_file;
-            let mount = file.to_mount(&spec.name).map_err(|e| match &mount_path {
-                Some(p) => Error::field(p, e.field, e.reason).read_as(&field("mount_file"), path),
-                None => ctx.err(field(&format!("mount.{}", e.field)), e.reason),
-            })?;
+            let folder = match &mount_path {
+                Some(p) => p.parent().map(Path::to_path_buf),
+                None => path.parent().map(Path::to_path_buf),
+            };
+            let mount = file
+                .to_mount_in(&spec.name, folder.as_deref())
+                .map_err(|e| match &mount_path {
+                    Some(p) => {
+                        Error::field(p, e.field, e.reason).read_as(&field("mount_file"), path)
+                    }
+                    None => ctx.err(field(&format!("mount.{}", e.field)), e.reason),
+                })?;
             let segments = mount
                 .cell()
                 .len()
@@ -236,6 +244,17 @@ impl Model {
             let chain = LumpedChain::of_mount(&mount, &lumping)
                 .map_err(|e| ctx.err(field(&format!("lumping.{}", e.field)), e.reason))?;
             check_chain(&ctx, &field("mount"), &chain)?;
+            if chain.is_viscoelastic() {
+                let blame = match &mount_path {
+                    Some(_) => field("mount_file"),
+                    None => field("mount"),
+                };
+                return Err(ctx.err(
+                    blame,
+                    "has a viscoelastic material, which the time domain and the linear model do \
+                     not integrate yet (only bands, frf and design evaluate its E*(omega))",
+                ));
+            }
             if let Some(f) = spec.lumping.f_max_hz {
                 let f_exc = max_excitation_hz(&rotors, &speed);
                 if f < f_exc {

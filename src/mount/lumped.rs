@@ -21,12 +21,16 @@
 //! Adjacent half-masses merge into nodes: node 0 is the engine-side end, the last node the
 //! receiver-side end, and spring `i` joins node `i` to node `i + 1`. Each spring carries the
 //! loss factor of its segment's material; the time domain gives it a dashpot
-//! `c = eta k / omega_ref` ([`LumpedChain::dashpots_n_s_m`]). The chain's own transfer matrix
+//! `c = eta k / omega_ref` ([`LumpedChain::dashpots_n_s_m`]). A spring of a viscoelastic
+//! material carries the material's law instead: its stiffness is the relaxed `k_inf`, in
+//! parallel with Maxwell branches `(k_j, c_j = k_j tau_j)` with `k_j / k_inf = E_j / E_inf`,
+//! so that `k*(omega) = k_inf E*(omega) / E_inf` ([`LumpedChain::spring_law`]). The chain's own transfer matrix
 //! `M(m_n) S(k_(n-1)) ... S(k_0) M(m_0)` is built from the same element matrices as
 //! [`crate::tmm`], and since mass matrices add, `N` cells of the chain have exactly
 //! `T_cell^N`.
 
-use crate::tmm::{point_mass, spring, Damping, PeriodicCell, Segment, TransferMatrix};
+use crate::material::PronySeries;
+use crate::tmm::{point_mass, spring, Damping, PeriodicCell, Segment, TransferMatrix, C64};
 
 use super::{Mount, MountError};
 
@@ -174,10 +178,13 @@ impl MountLumping {
 /// One spring of a chain.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ChainSpring {
-    /// Stiffness, N/m.
+    /// Stiffness, N/m: the relaxed stiffness `k_inf` of a viscoelastic spring.
     pub stiffness_n_m: f64,
-    /// Loss factor of its material (dimensionless).
+    /// Loss factor of its material (dimensionless; nominal for a viscoelastic one).
     pub loss_factor: f64,
+    /// The index of its material's relaxation law in the chain's laws (normalised to a
+    /// relaxed modulus of 1), or `None` for a hysteretic / viscous spring.
+    pub relaxation: Option<usize>,
 }
 
 /// A lumped chain: node masses joined by springs, node 0 at the engine side.
@@ -185,6 +192,8 @@ pub struct ChainSpring {
 pub struct LumpedChain {
     node_masses_kg: Vec<f64>,
     springs: Vec<ChainSpring>,
+    /// The distinct relaxation laws of the chain's materials, each scaled to `E_inf = 1`.
+    relaxations: Vec<PronySeries>,
 }
 
 impl LumpedChain {
@@ -220,12 +229,48 @@ impl LumpedChain {
         &self.springs
     }
 
-    /// The dashpot beside each spring, `c = eta k / omega_ref`, N s/m.
+    /// The dashpot beside each spring, `c = eta k / omega_ref`, N s/m; zero for a
+    /// viscoelastic spring, whose damping is in its Maxwell branches.
     pub fn dashpots_n_s_m(&self, reference_omega_rad_s: f64) -> Vec<f64> {
         self.springs
             .iter()
-            .map(|s| s.loss_factor * s.stiffness_n_m / reference_omega_rad_s)
+            .map(|s| match s.relaxation {
+                Some(_) => 0.0,
+                None => s.loss_factor * s.stiffness_n_m / reference_omega_rad_s,
+            })
             .collect()
+    }
+
+    /// Whether any spring is viscoelastic.
+    pub fn is_viscoelastic(&self) -> bool {
+        !self.relaxations.is_empty()
+    }
+
+    /// The law of spring `i` in N/m: `k_inf` and its Maxwell branches `(k_j, tau_j)`, or
+    /// `None` for a hysteretic / viscous spring.
+    pub fn spring_law(&self, i: usize) -> Option<PronySeries> {
+        let s = self.springs.get(i)?;
+        s.relaxation
+            .map(|r| self.relaxations[r].scaled(s.stiffness_n_m))
+    }
+
+    /// The complex stiffness of spring `i` at `omega_rad_s` under `damping`, N/m: a
+    /// viscoelastic spring follows its law (`k*(omega)` under hysteretic and viscous, its
+    /// storage stiffness `k'(omega)` under none), a hysteretic one `k` times
+    /// [`Damping::modulus_factor`].
+    #[inline]
+    pub fn spring_stiffness_n_m(&self, i: usize, omega_rad_s: f64, damping: Damping) -> C64 {
+        let s = &self.springs[i];
+        match s.relaxation {
+            Some(r) => {
+                let k = self.relaxations[r].complex_modulus_pa(omega_rad_s) * s.stiffness_n_m;
+                match damping {
+                    Damping::None => C64::new(k.re, 0.0),
+                    _ => k,
+                }
+            }
+            None => damping.modulus_factor(s.loss_factor, omega_rad_s) * s.stiffness_n_m,
+        }
     }
 
     /// Total mass, kg.
@@ -246,8 +291,8 @@ impl LumpedChain {
     /// each spring's stiffness complex according to `damping`.
     pub fn transfer_matrix(&self, omega_rad_s: f64, damping: Damping) -> TransferMatrix {
         let mut t = point_mass(self.node_masses_kg[0], omega_rad_s);
-        for (s, &m) in self.springs.iter().zip(&self.node_masses_kg[1..]) {
-            let k = damping.modulus_factor(s.loss_factor, omega_rad_s) * s.stiffness_n_m;
+        for (i, &m) in self.node_masses_kg[1..].iter().enumerate() {
+            let k = self.spring_stiffness_n_m(i, omega_rad_s, damping);
             t = point_mass(m, omega_rad_s) * spring(k) * t;
         }
         t
@@ -320,6 +365,7 @@ struct ChainBuilder {
     scale: f64,
     node_masses_kg: Vec<f64>,
     springs: Vec<ChainSpring>,
+    relaxations: Vec<PronySeries>,
 }
 
 impl ChainBuilder {
@@ -328,6 +374,7 @@ impl ChainBuilder {
             scale,
             node_masses_kg: vec![0.0],
             springs: Vec::new(),
+            relaxations: Vec::new(),
         }
     }
 
@@ -343,9 +390,20 @@ impl ChainBuilder {
                 SegmentLumping::Rigid => *self.last_node() += s.mass_kg(),
                 SegmentLumping::Elements(n) => {
                     let element_mass = s.mass_kg() / n as f64;
+                    let relaxation = s.material.relaxation.as_ref().map(|law| {
+                        let normalised = law.scaled(1.0 / law.relaxed_modulus_pa);
+                        match self.relaxations.iter().position(|r| *r == normalised) {
+                            Some(r) => r,
+                            None => {
+                                self.relaxations.push(normalised);
+                                self.relaxations.len() - 1
+                            }
+                        }
+                    });
                     let spring = ChainSpring {
                         stiffness_n_m: n as f64 * s.static_stiffness_n_m() / self.scale,
                         loss_factor: s.material.loss_factor,
+                        relaxation,
                     };
                     for _ in 0..n {
                         *self.last_node() += 0.5 * element_mass;
@@ -361,6 +419,7 @@ impl ChainBuilder {
         LumpedChain {
             node_masses_kg: self.node_masses_kg,
             springs: self.springs,
+            relaxations: self.relaxations,
         }
     }
 }

@@ -241,6 +241,23 @@ fn check_segment(s: &Segment) -> Result<(), (&'static str, String)> {
             format!("{eta} is above {MAX_LOSS_FACTOR}, beyond any solid material"),
         ));
     }
+    if let Some(law) = &s.material.relaxation {
+        law.validate().map_err(|e| {
+            (
+                "material.viscoelastic",
+                format!("{}: {}", e.field, e.requirement),
+            )
+        })?;
+        if law.relaxed_modulus_pa != s.material.youngs_modulus_pa {
+            return Err((
+                "material.youngs_modulus_pa",
+                format!(
+                    "a viscoelastic material's Young's modulus is its relaxed modulus {} Pa (got {} Pa)",
+                    law.relaxed_modulus_pa, s.material.youngs_modulus_pa
+                ),
+            ));
+        }
+    }
     Ok(())
 }
 
@@ -250,45 +267,93 @@ pub(crate) fn identity() -> TransferMatrix {
 }
 
 /// A continuum cell prepared for fast evaluation over many frequencies.
+///
+/// A segment of constant modulus is reduced once to a [`PreparedSegment`]; a viscoelastic
+/// segment (or any segment under the viscous model) is evaluated at each frequency with its
+/// `E*(omega)`. A cell with no such segment keeps the all-prepared fast path.
 #[derive(Debug, Clone)]
 pub struct ContinuumCell {
     segments: Vec<Segment>,
     damped: Vec<PreparedSegment>,
     undamped: Vec<PreparedSegment>,
     damping: Damping,
+    damped_per_frequency: Vec<bool>,
+    undamped_per_frequency: Vec<bool>,
+    any_damped_per_frequency: bool,
+    any_undamped_per_frequency: bool,
 }
 
 impl ContinuumCell {
     /// Prepares `segments` (engine side first) under `damping`.
     pub fn new(segments: &[Segment], damping: Damping) -> Self {
+        let damped_per_frequency: Vec<bool> = segments
+            .iter()
+            .map(|s| s.is_frequency_dependent(damping))
+            .collect();
+        let undamped_per_frequency: Vec<bool> = segments
+            .iter()
+            .map(|s| s.is_frequency_dependent(Damping::None))
+            .collect();
         ContinuumCell {
             segments: segments.to_vec(),
             damped: segments.iter().map(|s| s.prepare(damping)).collect(),
             undamped: segments.iter().map(|s| s.prepare(Damping::None)).collect(),
             damping,
+            any_damped_per_frequency: damped_per_frequency.iter().any(|&b| b),
+            any_undamped_per_frequency: undamped_per_frequency.iter().any(|&b| b),
+            damped_per_frequency,
+            undamped_per_frequency,
         }
+    }
+
+    fn product(
+        &self,
+        omega_rad_s: f64,
+        damping: Damping,
+        prepared: &[PreparedSegment],
+        per_frequency: &[bool],
+        any_per_frequency: bool,
+    ) -> TransferMatrix {
+        if !any_per_frequency {
+            return prepared
+                .iter()
+                .fold(identity(), |t, s| s.transfer_matrix(omega_rad_s) * t);
+        }
+        self.segments.iter().zip(prepared).zip(per_frequency).fold(
+            identity(),
+            |t, ((s, p), &each)| {
+                let ts = if each {
+                    s.transfer_matrix(omega_rad_s, damping)
+                } else {
+                    p.transfer_matrix(omega_rad_s)
+                };
+                ts * t
+            },
+        )
     }
 }
 
 impl PeriodicCell for ContinuumCell {
     #[inline]
     fn transfer_matrix(&self, omega_rad_s: f64) -> TransferMatrix {
-        match self.damping {
-            Damping::Viscous { .. } => self.segments.iter().fold(identity(), |t, s| {
-                s.transfer_matrix(omega_rad_s, self.damping) * t
-            }),
-            Damping::None | Damping::Hysteretic => self
-                .damped
-                .iter()
-                .fold(identity(), |t, s| s.transfer_matrix(omega_rad_s) * t),
-        }
+        self.product(
+            omega_rad_s,
+            self.damping,
+            &self.damped,
+            &self.damped_per_frequency,
+            self.any_damped_per_frequency,
+        )
     }
 
     #[inline]
     fn undamped_transfer_matrix(&self, omega_rad_s: f64) -> TransferMatrix {
-        self.undamped
-            .iter()
-            .fold(identity(), |t, s| s.transfer_matrix(omega_rad_s) * t)
+        self.product(
+            omega_rad_s,
+            Damping::None,
+            &self.undamped,
+            &self.undamped_per_frequency,
+            self.any_undamped_per_frequency,
+        )
     }
 
     fn travel_time_s(&self) -> f64 {

@@ -6,7 +6,10 @@ mod mount_file;
 mod scene_file;
 
 pub use json::{parse_json, read_json};
-pub use mount_file::{read_mount, MaterialSpec, MountFile, SegmentSpec};
+pub use mount_file::{
+    read_mount, ConstantLossFactorSpec, LawSource, MaterialSpec, MountFile, ResolvedMaterial,
+    SegmentSpec, TableRow, TableSpec, ViscoelasticSpec,
+};
 pub use scene_file::{
     BodySpec, GroundSpec, InertiaSpec, LumpEntry, LumpingSpec, MountPlacementSpec, ReceiverSpec,
     RotorSpec, SceneFile, SpeedSpec, TimeSpec,

@@ -77,13 +77,35 @@ impl Segment {
         self.length_m / self.material.wave_speed_m_s()
     }
 
+    /// The segment's complex modulus at `omega_rad_s` under the damping model, Pa.
+    ///
+    /// A viscoelastic material follows its own law whatever the model (it chose it): its
+    /// `E*(omega)` under [`Damping::Hysteretic`] and [`Damping::Viscous`], its storage
+    /// modulus `E'(omega)` under [`Damping::None`] (the undamped cell that band edges are
+    /// defined on). A hysteretic material gets `E` times [`Damping::modulus_factor`].
+    #[inline]
+    pub fn modulus_pa(&self, omega_rad_s: f64, damping: Damping) -> C64 {
+        match (&self.material.relaxation, damping) {
+            (Some(law), Damping::None) => C64::new(law.complex_modulus_pa(omega_rad_s).re, 0.0),
+            (Some(law), _) => law.complex_modulus_pa(omega_rad_s),
+            (None, _) => {
+                damping.modulus_factor(self.material.loss_factor, omega_rad_s)
+                    * self.material.youngs_modulus_pa
+            }
+        }
+    }
+
+    /// Whether the segment's modulus under `damping` depends on frequency (a viscoelastic
+    /// material, or the viscous model), so that [`Segment::prepare`] cannot stand for it.
+    pub fn is_frequency_dependent(&self, damping: Damping) -> bool {
+        self.material.is_viscoelastic() || matches!(damping, Damping::Viscous { .. })
+    }
+
     /// The segment's transfer matrix `T_s` at `omega_rad_s` under the given damping model.
     pub fn transfer_matrix(&self, omega_rad_s: f64, damping: Damping) -> TransferMatrix {
-        let factor = damping.modulus_factor(self.material.loss_factor, omega_rad_s);
-        let modulus = factor * self.material.youngs_modulus_pa;
         PreparedSegment::new(
             self.material.density_kg_m3,
-            modulus,
+            self.modulus_pa(omega_rad_s, damping),
             self.area_m2(),
             self.length_m,
         )
@@ -91,7 +113,9 @@ impl Segment {
     }
 
     /// The frequency-independent part of `T_s` for a constant complex modulus, for fast
-    /// evaluation over many frequencies.
+    /// evaluation over many frequencies. Only valid where
+    /// [`Segment::is_frequency_dependent`] is false; otherwise it holds the static modulus
+    /// and callers evaluate [`Segment::transfer_matrix`] per frequency.
     pub fn prepare(&self, damping: Damping) -> PreparedSegment {
         let factor = match damping {
             Damping::None => C64::new(1.0, 0.0),
@@ -99,9 +123,14 @@ impl Segment {
             // The viscous modulus depends on omega; callers evaluate it per frequency.
             Damping::Viscous { .. } => C64::new(1.0, 0.0),
         };
+        let modulus = if self.material.is_viscoelastic() {
+            C64::new(self.material.youngs_modulus_pa, 0.0)
+        } else {
+            factor * self.material.youngs_modulus_pa
+        };
         PreparedSegment::new(
             self.material.density_kg_m3,
-            factor * self.material.youngs_modulus_pa,
+            modulus,
             self.area_m2(),
             self.length_m,
         )
