@@ -1024,3 +1024,34 @@ fn a_plot_of_an_unknown_format_is_refused_before_any_work() {
         assert!(entries(dir.path()).is_empty());
     }
 }
+
+#[test]
+fn outputs_are_ordinary_files_created_under_the_umask() {
+    use std::os::unix::fs::PermissionsExt as _;
+    let dir = tempfile::tempdir().expect("temp dir");
+    let mcap = dir.path().join("x.mcap");
+    let o = Command::new("bash")
+        .arg("-c")
+        .arg("umask 022; exec \"$@\"")
+        .arg("umask")
+        .arg(env!("CARGO_BIN_EXE_mountsim"))
+        .args([
+            "run",
+            SCENE,
+            "--duration",
+            "0.01",
+            "--quiet",
+            "--mcap",
+            &s(&mcap),
+        ])
+        .current_dir(common::root())
+        .output()
+        .expect("bash runs");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mode = std::fs::metadata(&mcap)
+        .expect("the file")
+        .permissions()
+        .mode()
+        & 0o777;
+    assert_eq!(mode, 0o644, "{mode:o}: not a private temporary file's 0600");
+}

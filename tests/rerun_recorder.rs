@@ -13,6 +13,7 @@ use std::f64::consts::TAU;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
+use mountsim::record::geometry::{BodyGeometry, MountGeometry, RotorGeometry, SceneGeometry};
 use mountsim::record::rerun::{RerunOptions, RerunRecorder, FLUSH_ROWS, POSE_DECIMATION};
 use mountsim::record::{BodySample, ChainInfo, MountSample, Recorder, RunInfo, RunOutcome, Sample};
 use rerun::external::re_log_encoding::DecoderApp;
@@ -53,6 +54,49 @@ fn run_info() -> RunInfo {
         record_rate_hz: RATE_HZ,
         duration_s: SAMPLES as f64 / RATE_HZ,
         version: "0.1.0-test".into(),
+    }
+}
+
+/// A drawing of the synthetic run: two mounts of `NODES_PER_MOUNT` nodes, three rotors.
+fn geometry() -> SceneGeometry {
+    let body = |name: &str, z: f64| BodyGeometry {
+        name: name.into(),
+        half_sizes_m: [0.25, 0.2, 0.175],
+        center_of_mass_m: [0.0, 0.0, 0.0],
+        origin_m: [0.0, 0.0, z],
+        points_m: MOUNTS
+            .iter()
+            .enumerate()
+            .map(|(i, m)| (m.to_string(), [0.2 * i as f64, 0.0, -0.175]))
+            .collect(),
+    };
+    SceneGeometry {
+        engine: body("engine", 0.5),
+        receiver: Some(body("receiver", 0.0)),
+        mounts: MOUNTS
+            .iter()
+            .enumerate()
+            .map(|(i, m)| MountGeometry {
+                name: m.to_string(),
+                engine_point_m: [0.2 * i as f64, 0.0, -0.175],
+                receiver_point_m: [0.2 * i as f64, 0.0, 0.05],
+                direction: [0.0, 0.0, -1.0],
+                node_fractions: (0..NODES_PER_MOUNT)
+                    .map(|n| n as f64 / (NODES_PER_MOUNT - 1) as f64)
+                    .collect(),
+                node_materials: vec!["aluminium".into(); NODES_PER_MOUNT],
+                length_m: 0.175,
+            })
+            .collect(),
+        rotors: ROTORS
+            .iter()
+            .map(|r| RotorGeometry {
+                name: r.to_string(),
+                point_m: [0.0, 0.0, 0.0],
+            })
+            .collect(),
+        display_gain: 1000.0,
+        force_n_per_m: 2000.0,
     }
 }
 
@@ -120,6 +164,8 @@ struct Decoded {
     static_components: BTreeSet<(String, String)>,
     /// `(entity, component)` of the temporal chunks.
     temporal_components: BTreeSet<(String, String)>,
+    /// The entities of the blueprint store (`viewport`, `view/<id>`, `container/<id>`).
+    blueprint_entities: BTreeSet<String>,
 }
 
 fn decode(path: &Path) -> Decoded {
@@ -127,12 +173,16 @@ fn decode(path: &Path) -> Decoded {
     let messages = DecoderApp::decode_eager(std::io::BufReader::new(file)).expect("decoder");
     let mut decoded = Decoded::default();
     for message in messages {
-        let LogMsg::ArrowMsg(_store, arrow) = message.expect("message") else {
+        let LogMsg::ArrowMsg(store, arrow) = message.expect("message") else {
             continue;
         };
         let chunk = rerun::log::Chunk::from_arrow_msg(&arrow).expect("chunk");
         let entity = chunk.entity_path().to_string();
         let entity = entity.trim_start_matches('/').to_owned();
+        if store.kind() == rerun::StoreKind::Blueprint {
+            decoded.blueprint_entities.insert(entity);
+            continue;
+        }
         decoded.all_entities.insert(entity.clone());
         let components = if chunk.is_static() {
             decoded.static_entities.insert(entity.clone());
@@ -159,8 +209,9 @@ fn completed_run_writes_a_complete_rrd_with_every_entity() {
     let path = dir.path().join("run.rrd");
     let options = RerunOptions {
         display_gain: 1000.0,
+        geometry: Some(geometry()),
     };
-    let mut recorder = RerunRecorder::save(&path, options).expect("save");
+    let mut recorder = RerunRecorder::save(&path, options.clone()).expect("save");
     recorder.start(&run_info()).expect("start");
     feed(&mut recorder, SAMPLES);
     recorder
@@ -199,13 +250,23 @@ fn completed_run_writes_a_complete_rrd_with_every_entity() {
     for entity in [
         "world",
         "world/engine",
-        "world/engine/rotor_force",
+        "world/engine/box",
+        "world/engine/center_of_mass",
+        "world/engine/attachments",
+        "world/engine/rotors/crank",
+        "world/engine/rotors/piston-2",
         "world/receiver",
-        "world/mounts",
+        "world/receiver/box",
+        "world/receiver/attachments",
+        "world/mounts/front_left",
+        "world/mounts/rear/nodes",
         "scene",
         "mountsim",
         "run",
-        "rpm",
+        "crank/rpm",
+        "crank/angle_deg",
+        "mounts/front_left/bottom_force",
+        "receiver/acceleration/z",
         "bands/alpha",
         "bands/frequency_hz",
     ] {
@@ -215,7 +276,23 @@ fn completed_run_writes_a_complete_rrd_with_every_entity() {
             decoded.all_entities
         );
     }
-    for entity in ["world", "scene", "mountsim", "run"] {
+    // The layout: a viewport with its views.
+    assert!(
+        decoded.blueprint_entities.contains("viewport"),
+        "{:?}",
+        decoded.blueprint_entities
+    );
+    assert_eq!(
+        decoded
+            .blueprint_entities
+            .iter()
+            .filter(|e| e.starts_with("view/") && !e.ends_with("ViewContents"))
+            .count(),
+        6,
+        "{:?}",
+        decoded.blueprint_entities
+    );
+    for entity in ["world", "world/engine/box", "scene", "mountsim", "run"] {
         assert!(
             decoded.static_entities.contains(entity),
             "{entity} not static"
@@ -227,9 +304,10 @@ fn completed_run_writes_a_complete_rrd_with_every_entity() {
         .intersection(&decoded.temporal_components)
         .collect();
     assert!(shadowed.is_empty(), "static shadows temporal: {shadowed:?}");
-    assert!(decoded
-        .temporal_components
-        .contains(&("world/engine/rotor_force".into(), "Arrows3D:vectors".into())));
+    assert!(decoded.temporal_components.contains(&(
+        "world/engine/rotors/crank".into(),
+        "Arrows3D:vectors".into()
+    )));
     assert!(decoded.timelines.contains("frequency_index"));
     assert!(
         !decoded.timelines.contains("log_time"),
@@ -239,9 +317,15 @@ fn completed_run_writes_a_complete_rrd_with_every_entity() {
     // Every sample is in every time series, the buffered tail included.
     let series = MOUNTS
         .iter()
-        .map(|m| format!("transmitted/{m}"))
+        .flat_map(|m| {
+            [
+                format!("mounts/{m}/transmitted"),
+                format!("mounts/{m}/bottom_force"),
+            ]
+        })
         .chain(["x", "y", "z"].map(|a| format!("engine/acceleration/{a}")))
-        .chain(["rpm".to_owned()]);
+        .chain(["x", "y", "z"].map(|a| format!("receiver/acceleration/{a}")))
+        .chain(["crank/rpm".to_owned(), "crank/angle_deg".to_owned()]);
     for entity in series {
         assert_eq!(
             decoded.sim_time_rows.get(&entity).copied(),
@@ -254,8 +338,9 @@ fn completed_run_writes_a_complete_rrd_with_every_entity() {
     for entity in [
         "world/engine",
         "world/receiver",
-        "world/mounts",
-        "world/engine/rotor_force",
+        "world/mounts/front_left",
+        "world/mounts/rear/nodes",
+        "world/engine/rotors/crank",
     ] {
         assert_eq!(
             decoded.sim_time_rows.get(entity).copied(),

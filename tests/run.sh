@@ -25,7 +25,27 @@ fi
 "$venv/bin/python" tests/python/check_mcap.py target/test-recordings/standard.mcap --expect-mounts 4
 if [ -f target/test-recordings/standard.rrd ]; then
   "$venv/bin/python" tests/python/check_rrd.py target/test-recordings/standard.rrd \
-    --expect-entity transmitted/front_left --min-rows 2000
+    --expect-entity mounts/front_left/transmitted --min-rows 2000 \
+    --expect-view "3D=engine on its mounts" \
+    --expect-view "TimeSeries=transmitted acceleration [m/s^2]" \
+    --expect-view "TimeSeries=engine acceleration [m/s^2]" \
+    --expect-view "TimeSeries=crank speed [rpm]" \
+    --expect-view "TextDocument=run"
+fi
+
+# The recording as a person opens it: the Rerun web viewer in headless Chromium (Debian's
+# package, installed where missing), its screenshot refused if the 3D view or the plots are
+# empty (look at target/test-recordings/standard.png yourself: a pass is not a judgement).
+if ! command -v chromium >/dev/null 2>&1 && command -v apt-get >/dev/null 2>&1; then
+  (apt-get install -y -qq chromium || (apt-get update -qq && apt-get install -y -qq chromium)) \
+    >/dev/null 2>&1 || true
+fi
+if command -v chromium >/dev/null 2>&1; then
+  "$venv/bin/pip" install --quiet --disable-pip-version-check playwright==1.66.0 pillow==13.0.0
+  PATH="$PWD/$venv/bin:$PATH" "$venv/bin/python" tests/screenshot/rrd_screenshot.py \
+    target/test-recordings/standard.rrd target/test-recordings/standard.png --check
+else
+  echo "SKIP: the Rerun screenshot: no chromium, and apt-get could not install it"
 fi
 
 # A Rerun viewer killed during a streamed run (the fault catalogue's part that needs a

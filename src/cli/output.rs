@@ -89,9 +89,17 @@ impl OutputFile {
             None => (name.clone(), String::new()),
         };
         // Creating the file probes that the folder is writable before the work starts.
-        let partial = tempfile::Builder::new()
-            .prefix(&format!(".{stem}.partial-"))
-            .suffix(&suffix)
+        let prefix = format!(".{stem}.partial-");
+        let mut builder = tempfile::Builder::new();
+        builder.prefix(&prefix).suffix(&suffix);
+        // A temporary file is private (0600) by default; the output is an ordinary file,
+        // created as `File::create` would (0666 less the umask).
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt as _;
+            builder.permissions(std::fs::Permissions::from_mode(0o666));
+        }
+        let partial = builder
             .tempfile_in(&parent)
             .map_err(|e| write_error(os_reason(&e)))?
             .into_temp_path();

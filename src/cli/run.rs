@@ -36,9 +36,10 @@ pub struct RunArgs {
     /// Rerun output: spawn (a viewer), connect[=ADDR] (a running viewer) or save=FILE.rrd.
     #[arg(long, value_name = "MODE")]
     pub rerun: Option<String>,
-    /// Display gain of body motion in the Rerun 3D view (micrometres are invisible at 1).
-    #[arg(long, value_name = "GAIN", default_value_t = 1.0)]
-    pub display_gain: f64,
+    /// Display gain of the motion in the 3D views (micrometres are invisible at 1). Default:
+    /// the engine's peak motion about 5 % of its size, from the steady solve.
+    #[arg(long, value_name = "GAIN")]
+    pub display_gain: Option<f64>,
     /// Also record every chain node's displacement (large).
     #[arg(long)]
     pub nodes: bool,
@@ -170,6 +171,18 @@ pub fn run(args: &RunArgs) -> Result<RunSummary> {
         },
     ];
     check_run_size(&model, args, &outputs)?;
+    if let Some(g) = args.display_gain {
+        if !(g.is_finite() && g > 0.0) {
+            return Err(Error::argument(
+                "--display-gain",
+                format!("must be positive and finite (got {g})"),
+            ));
+        }
+    }
+    // What the 3D views draw, and at what scales (record::geometry).
+    let geometry = crate::record::geometry::SceneGeometry::of(&model);
+    let display_gain =
+        |g: &crate::record::geometry::SceneGeometry| args.display_gain.unwrap_or(g.display_gain);
     let mcap_file = match &args.mcap {
         Some(p) => Some(OutputFile::prepare(p, args.force)?),
         None => None,
@@ -182,7 +195,8 @@ pub fn run(args: &RunArgs) -> Result<RunSummary> {
     let mut rerun = match &rerun_target {
         Some(target) => {
             let options = crate::record::rerun::RerunOptions {
-                display_gain: args.display_gain,
+                display_gain: display_gain(&geometry),
+                geometry: Some(geometry.clone()),
             };
             Some(match (target, &rrd_file) {
                 (RerunTarget::Save(_), Some(f)) => crate::record::rerun::RerunRecorder::save_named(

@@ -6,6 +6,7 @@
 //! recorder is finished exactly once, with the run's [`RunOutcome`], also when the run fails
 //! or is interrupted, so that what it wrote up to then stays valid.
 
+pub mod geometry;
 pub mod mcap;
 #[cfg(feature = "rerun")]
 pub mod rerun;

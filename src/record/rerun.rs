@@ -11,49 +11,61 @@
 //!
 //! # Entities
 //!
-//! All vectors are in the world frame (right-handed, z up), in SI units.
+//! All vectors are in the world frame (right-handed, z up), in SI units. The entity tree
+//! reads by body and by mount.
 //!
-//! | entity                       | archetype         | what |
-//! |------------------------------|-------------------|------|
-//! | `world`                      | `ViewCoordinates` | right-handed, z up; static |
-//! | `world/engine`               | `Boxes3D`, `Transform3D` | the engine block: a box of half sizes [`ENGINE_HALF_SIZES_M`] (static), moved by the engine's pose |
-//! | `world/engine/rotor_force`   | `Arrows3D`        | the sum of the rotors' forces on the engine, [`FORCE_ARROW_M_PER_N`] m per N, from the engine's origin |
-//! | `world/receiver`             | `Boxes3D`, `Transform3D` | the receiver, half sizes [`RECEIVER_HALF_SIZES_M`]; only when it is a body |
-//! | `world/mounts`               | `LineStrips3D`    | one vertical strip per mount through its chain nodes; only when the samples carry node displacements |
-//! | `transmitted/<mount>`        | `Scalars`         | the mount's transmitted acceleration, m/s^2 |
-//! | `engine/acceleration/{x,y,z}`| `Scalars`         | the engine's centre-of-mass acceleration, m/s^2 |
-//! | `rpm`                        | `Scalars`         | the crank speed, rev/min |
-//! | `scene`                      | `TextDocument`    | the scene file's text as given; static |
-//! | `mountsim`                   | `TextDocument`    | version, scene path, recording rate, duration and the mounts' chains; static |
-//! | `run`                        | `TextDocument`    | how the run ended, with the summary metrics of a completed run; static, logged by [`Recorder::finish`] |
-//! | `bands/alpha`, `bands/frequency_hz` | `Scalars`  | see [`RerunRecorder::log_band_diagram`] |
+//! | entity                              | archetype         | what |
+//! |-------------------------------------|-------------------|------|
+//! | `world`                             | `ViewCoordinates` | right-handed, z up; static |
+//! | `world/engine`                      | `Transform3D`     | the engine's displayed pose (see *Display gain*) |
+//! | `world/engine/box`                  | `Boxes3D`         | the engine block about its centre of mass ([`SceneGeometry`]); static |
+//! | `world/engine/center_of_mass`       | `Points3D`        | static |
+//! | `world/engine/attachments`          | `Points3D`        | the mounts' engine points, labelled; static |
+//! | `world/engine/rotors/<rotor>`       | `Arrows3D`        | the rotor's force, from its point, at [`SceneGeometry::force_n_per_m`] |
+//! | `world/receiver`, `.../box`, `.../center_of_mass`, `.../attachments` | | the same for the receiver, when it is a body |
+//! | `world/ground/attachments`          | `Points3D`        | the mounts' bottom points, when the receiver is fixed; static |
+//! | `world/mounts/<mount>`              | `LineStrips3D`    | the mount from its engine point to its receiver point, through its chain nodes when they are recorded |
+//! | `world/mounts/<mount>/nodes`        | `Points3D`        | the chain nodes, coloured by their segment's material; only with node displacements |
+//! | `mounts/<mount>/transmitted`        | `Scalars`         | the mount's transmitted acceleration, m/s^2 |
+//! | `mounts/<mount>/bottom_force`       | `Scalars`         | the force in the mount's bottom spring, N |
+//! | `engine/acceleration/{x,y,z}`       | `Scalars`         | the engine's centre-of-mass acceleration, m/s^2 |
+//! | `receiver/acceleration/{x,y,z}`     | `Scalars`         | the receiver's, when it is a body, m/s^2 |
+//! | `crank/rpm`, `crank/angle_deg`      | `Scalars`         | the crank speed, rev/min, and angle, degrees in [0, 360) |
+//! | `scene`                             | `TextDocument`    | the scene file's text as given; static |
+//! | `mountsim`                          | `TextDocument`    | version, scene path, recording rate, duration, the display scales and the mounts' chains; static |
+//! | `run`                               | `TextDocument`    | how the run ended, with the summary metrics of a completed run; static, logged by [`Recorder::finish`] |
+//! | `bands/alpha`, `bands/frequency_hz` | `Scalars`         | see [`RerunRecorder::log_band_diagram`] |
 //!
 //! Each scalar series also carries a static `SeriesLines` with its name and unit. No entity
 //! has a component both static and on `sim_time`: static data would hide the temporal data
-//! of the same component at every time.
+//! of the same component at every time. Without a [`SceneGeometry`] in the options, only the
+//! time series and the documents are logged.
+//!
+//! # Layout
+//!
+//! Every recording carries a blueprint ([`blueprint`]): a large 3D view of the engine on its
+//! mounts beside one plot of all the transmitted accelerations, the engine's acceleration,
+//! the crank speed and angle, and the run's summary, so that the viewer opens on the same
+//! layout every time, with no clicks.
 //!
 //! # Rates
 //!
 //! The time series are kept at every recorded sample. They are buffered and sent in columns
 //! ([`FLUSH_ROWS`] samples per chunk, and the rest at the end), which costs far less than
-//! one logged row per sample. The 3D view (poses, force arrow, mount strips) is logged at
+//! one logged row per sample. The 3D view (poses, force arrows, mounts) is logged at
 //! every [`POSE_DECIMATION`]-th sample only: it is for looking at, and the viewer would
 //! draw no more anyway.
 //!
-//! # Displacement gain
+//! # Display gain
 //!
-//! The bodies move by micrometres, invisible next to boxes of decimetres. The recorded pose
+//! The bodies move by micrometres, invisible next to boxes of decimetres. The displayed pose
 //! of a body is therefore `p0 + g (p - p0)`, with `p0` its position at the first recorded
-//! sample and `g` = [`RerunOptions::display_gain`]; the orientation is shown as it is. The
-//! mount strips use the same gain. The time series are never scaled.
-//!
-//! # Geometry
-//!
-//! [`RunInfo`] carries no geometry, so the boxes have fixed sizes ([`ENGINE_HALF_SIZES_M`],
-//! [`RECEIVER_HALF_SIZES_M`]) centred at the body frame's origin, and mount `i` is drawn at
-//! `x = i` [`MOUNT_SPACING_M`], its node `n` at `z = -n` [`NODE_SPACING_M`] `+ g u_n`, with
-//! `u_n` the node's displacement from the unloaded state. The boxes are wireframes so that
-//! the strips inside them stay visible.
+//! sample and `g` = [`RerunOptions::display_gain`]; the orientation is shown as it is. A
+//! mount's ends follow the displayed poses of its bodies; its chain nodes sit between them
+//! at their rest fractions, moved along the axis by `g` times their own deformation (their
+//! displacement since the first sample less the straight line between the ends'). The time
+//! series are never scaled. The gain and the arrows' scale are stated in the `mountsim`
+//! document and in the bodies' labels.
 //!
 //! # Finishing
 //!
@@ -67,10 +79,12 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use rerun::{
-    Arrows3D, Boxes3D, EntityPath, EntityPathPart, LineStrips3D, MediaType, Quaternion,
+    Arrows3D, Boxes3D, EntityPath, EntityPathPart, LineStrips3D, MediaType, Points3D, Quaternion,
     RecordingStream, RecordingStreamBuilder, Scalars, SeriesLines, TextDocument, TimeColumn,
     Transform3D, ViewCoordinates,
 };
+
+use crate::record::geometry::SceneGeometry;
 
 use crate::error::{Error, Result};
 use crate::record::rrd_file::{self, RrdFileHandle};
@@ -98,33 +112,23 @@ pub const FLUSH_ROWS: usize = 1000;
 /// The 3D view is logged at every this many samples (from the first).
 pub const POSE_DECIMATION: u64 = 10;
 
-/// Half sizes of the engine box `[x, y, z]`, m (a fixed stand-in: the run has no geometry).
-pub const ENGINE_HALF_SIZES_M: [f32; 3] = [0.25, 0.2, 0.175];
-
-/// Half sizes of the receiver box `[x, y, z]`, m (a fixed stand-in: the run has no geometry).
-pub const RECEIVER_HALF_SIZES_M: [f32; 3] = [0.5, 0.4, 0.05];
-
-/// Length of the rotor force arrow per newton, m/N.
-pub const FORCE_ARROW_M_PER_N: f64 = 1e-3;
-
-/// Distance along x between two mounts' strips, m.
-pub const MOUNT_SPACING_M: f64 = 0.1;
-
-/// Distance along z between two nodes of a mount's strip at rest, m.
-pub const NODE_SPACING_M: f64 = 0.01;
-
 /// Options of the Rerun recorder.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct RerunOptions {
     /// Factor applied to the bodies' displacements from their first recorded pose, and to the
-    /// mounts' node displacements, in the 3D view only (see the module documentation).
+    /// mounts' node deformations, in the 3D view only (see the module documentation).
     /// Unitless; default 1.0 (true scale).
     pub display_gain: f64,
+    /// What to draw in the 3D view; `None` logs no 3D entities.
+    pub geometry: Option<SceneGeometry>,
 }
 
 impl Default for RerunOptions {
     fn default() -> Self {
-        Self { display_gain: 1.0 }
+        Self {
+            display_gain: 1.0,
+            geometry: None,
+        }
     }
 }
 
@@ -149,10 +153,14 @@ pub struct RerunRecorder {
 /// The per-run state.
 #[derive(Debug)]
 struct RunState {
-    /// `transmitted/<mount>`, in the scene's order.
+    /// `mounts/<mount>/transmitted`, in the scene's order.
     transmitted_paths: Vec<EntityPath>,
-    /// The mount names, as labels of the strips.
-    mount_names: Vec<String>,
+    /// `mounts/<mount>/bottom_force`, in the scene's order.
+    force_paths: Vec<EntityPath>,
+    /// The rotor names.
+    rotor_names: Vec<String>,
+    /// Each mount's node displacements at the first sample that carried them, m.
+    nodes_origin_m: Option<Vec<Vec<f64>>>,
     /// The number of rotor forces each sample carries.
     rotor_count: usize,
     /// Whether each sample carries a receiver.
@@ -173,9 +181,14 @@ struct SeriesBuffer {
     time_s: Vec<f64>,
     /// One column per mount.
     transmitted_m_s2: Vec<Vec<f64>>,
+    /// One column per mount.
+    bottom_force_n: Vec<Vec<f64>>,
     /// x, y, z.
     engine_acceleration_m_s2: [Vec<f64>; 3],
+    /// x, y, z; empty for a fixed receiver.
+    receiver_acceleration_m_s2: [Vec<f64>; 3],
     rpm: Vec<f64>,
+    crank_angle_deg: Vec<f64>,
 }
 
 impl SeriesBuffer {
@@ -185,8 +198,13 @@ impl SeriesBuffer {
             transmitted_m_s2: (0..mount_count)
                 .map(|_| Vec::with_capacity(FLUSH_ROWS))
                 .collect(),
+            bottom_force_n: (0..mount_count)
+                .map(|_| Vec::with_capacity(FLUSH_ROWS))
+                .collect(),
             engine_acceleration_m_s2: std::array::from_fn(|_| Vec::with_capacity(FLUSH_ROWS)),
+            receiver_acceleration_m_s2: std::array::from_fn(|_| Vec::new()),
             rpm: Vec::with_capacity(FLUSH_ROWS),
+            crank_angle_deg: Vec::with_capacity(FLUSH_ROWS),
         }
     }
 
@@ -199,6 +217,24 @@ impl SeriesBuffer {
         for (column, mount) in self.transmitted_m_s2.iter_mut().zip(sample.mounts) {
             column.push(mount.transmitted_acceleration_m_s2);
         }
+        for (column, mount) in self.bottom_force_n.iter_mut().zip(sample.mounts) {
+            column.push(mount.bottom_force_n);
+        }
+        if let Some(receiver) = &sample.receiver {
+            for (column, a) in self
+                .receiver_acceleration_m_s2
+                .iter_mut()
+                .zip(receiver.linear_acceleration_m_s2)
+            {
+                column.push(a);
+            }
+        }
+        self.crank_angle_deg.push(
+            sample
+                .crank_angle_rad
+                .rem_euclid(std::f64::consts::TAU)
+                .to_degrees(),
+        );
         for (column, a) in self
             .engine_acceleration_m_s2
             .iter_mut()
@@ -212,10 +248,15 @@ impl SeriesBuffer {
     fn clear(&mut self) {
         self.time_s.clear();
         self.transmitted_m_s2.iter_mut().for_each(Vec::clear);
+        self.bottom_force_n.iter_mut().for_each(Vec::clear);
         self.engine_acceleration_m_s2
             .iter_mut()
             .for_each(Vec::clear);
+        self.receiver_acceleration_m_s2
+            .iter_mut()
+            .for_each(Vec::clear);
         self.rpm.clear();
+        self.crank_angle_deg.clear();
     }
 }
 
@@ -386,21 +427,28 @@ impl RerunRecorder {
         }
         let index = TimeColumn::new_duration_secs(SIM_TIME, series.time_s.iter().copied());
         let mut result = Ok(());
+        let mut send = |entity: EntityPath, column: &[f64]| {
+            if result.is_ok() && !column.is_empty() {
+                result = self.send_scalars(stream, entity, index.clone(), column);
+            }
+        };
         for (path, column) in run.transmitted_paths.iter().zip(&series.transmitted_m_s2) {
-            result = result
-                .and_then(|()| self.send_scalars(stream, path.clone(), index.clone(), column));
+            send(path.clone(), column);
+        }
+        for (path, column) in run.force_paths.iter().zip(&series.bottom_force_n) {
+            send(path.clone(), column);
         }
         for (axis, column) in ["x", "y", "z"].iter().zip(&series.engine_acceleration_m_s2) {
-            result = result.and_then(|()| {
-                self.send_scalars(
-                    stream,
-                    format!("engine/acceleration/{axis}"),
-                    index.clone(),
-                    column,
-                )
-            });
+            send(format!("engine/acceleration/{axis}").into(), column);
         }
-        result = result.and_then(|()| self.send_scalars(stream, "rpm", index, &series.rpm));
+        for (axis, column) in ["x", "y", "z"]
+            .iter()
+            .zip(&series.receiver_acceleration_m_s2)
+        {
+            send(format!("receiver/acceleration/{axis}").into(), column);
+        }
+        send("crank/rpm".into(), &series.rpm);
+        send("crank/angle_deg".into(), &series.crank_angle_deg);
         run.series.clear();
         result
     }
@@ -411,26 +459,14 @@ impl RerunRecorder {
         stream
             .send_recording_name(info.scene_path.clone())
             .map_err(err)?;
+        blueprint(info)
+            .send(stream, Default::default())
+            .map_err(err)?;
         stream
             .log_static("world", &ViewCoordinates::RIGHT_HAND_Z_UP())
             .map_err(err)?;
-        stream
-            .log_static(
-                "world/engine",
-                &Boxes3D::from_half_sizes([ENGINE_HALF_SIZES_M])
-                    .with_colors([[200, 80, 60]])
-                    .with_labels(["engine"]),
-            )
-            .map_err(err)?;
-        if info.receiver_is_body {
-            stream
-                .log_static(
-                    "world/receiver",
-                    &Boxes3D::from_half_sizes([RECEIVER_HALF_SIZES_M])
-                        .with_colors([[120, 120, 120]])
-                        .with_labels(["receiver"]),
-                )
-                .map_err(err)?;
+        if let Some(geometry) = &self.options.geometry {
+            self.log_geometry(stream, geometry)?;
         }
         stream
             .log_static(
@@ -442,12 +478,16 @@ impl RerunRecorder {
         stream
             .log_static(
                 "mountsim",
-                &TextDocument::new(metadata_markdown(info)).with_media_type(MediaType::markdown()),
+                &TextDocument::new(metadata_markdown(info, &self.options))
+                    .with_media_type(MediaType::markdown()),
             )
             .map_err(err)?;
 
         for (path, name) in transmitted_paths(info).into_iter().zip(&info.mount_names) {
             self.log_series_style(stream, path, &format!("{name} transmitted [m/s^2]"))?;
+        }
+        for (path, name) in force_paths(info).into_iter().zip(&info.mount_names) {
+            self.log_series_style(stream, path, &format!("{name} bottom force [N]"))?;
         }
         for axis in ["x", "y", "z"] {
             self.log_series_style(
@@ -455,8 +495,69 @@ impl RerunRecorder {
                 format!("engine/acceleration/{axis}"),
                 &format!("engine a_{axis} [m/s^2]"),
             )?;
+            if info.receiver_is_body {
+                self.log_series_style(
+                    stream,
+                    format!("receiver/acceleration/{axis}"),
+                    &format!("receiver a_{axis} [m/s^2]"),
+                )?;
+            }
         }
-        self.log_series_style(stream, "rpm", "crank speed [rpm]")
+        self.log_series_style(stream, "crank/rpm", "crank speed [rpm]")?;
+        self.log_series_style(stream, "crank/angle_deg", "crank angle [deg]")
+    }
+
+    /// Logs the bodies' boxes, centres of mass and attachment points (static).
+    fn log_geometry(&self, stream: &RecordingStream, geometry: &SceneGeometry) -> Result<()> {
+        let err = |e: rerun::RecordingStreamError| self.error(e);
+        let gain = self.options.display_gain;
+        let bodies = [
+            (Some(&geometry.engine), [200u8, 80, 60]),
+            (geometry.receiver.as_ref(), [110, 110, 130]),
+        ];
+        for (body, color) in bodies {
+            let Some(body) = body else { continue };
+            let base = format!("world/{}", body.name);
+            stream
+                .log_static(
+                    format!("{base}/box"),
+                    &Boxes3D::from_centers_and_half_sizes(
+                        [f32s(body.center_of_mass_m)],
+                        [f32s(body.half_sizes_m)],
+                    )
+                    .with_colors([color])
+                    .with_labels([format!("{} (motion x{gain})", body.name)]),
+                )
+                .map_err(err)?;
+            stream
+                .log_static(
+                    format!("{base}/center_of_mass"),
+                    &Points3D::new([f32s(body.center_of_mass_m)])
+                        .with_radii([0.012_f32])
+                        .with_colors([[255u8, 255, 255]]),
+                )
+                .map_err(err)?;
+            stream
+                .log_static(
+                    format!("{base}/attachments"),
+                    // Unlabelled: the mounts that start there carry the names.
+                    &Points3D::new(body.points_m.iter().map(|(_, p)| f32s(*p)))
+                        .with_radii([0.01_f32])
+                        .with_colors([[255u8, 200, 0]]),
+                )
+                .map_err(err)?;
+        }
+        if geometry.receiver.is_none() {
+            stream
+                .log_static(
+                    "world/ground/attachments",
+                    &Points3D::new(geometry.mounts.iter().map(|m| f32s(m.receiver_point_m)))
+                        .with_radii([0.01_f32])
+                        .with_colors([[255u8, 200, 0]]),
+                )
+                .map_err(err)?;
+        }
+        Ok(())
     }
 
     /// Logs the 3D view at `sample`.
@@ -466,67 +567,100 @@ impl RerunRecorder {
         run: &RunState,
         sample: &Sample<'_>,
     ) -> Result<()> {
+        let Some(geometry) = &self.options.geometry else {
+            return Ok(());
+        };
         let err = |e: rerun::RecordingStreamError| self.error(e);
         let gain = self.options.display_gain;
         stream.set_duration_secs(SIM_TIME, sample.time_s);
 
         let engine_origin_m = run.engine_origin_m.unwrap_or(sample.engine.position_m);
         let engine_rotation = unit_quaternion(sample.engine.orientation_xyzw);
+        let engine_pose = displayed(&sample.engine, engine_origin_m, gain);
         stream
             .log("world/engine", &pose(&sample.engine, engine_origin_m, gain))
             .map_err(err)?;
 
-        // The arrow is a child of the engine, so it is drawn in the engine's frame: the
-        // world-frame force is rotated back by the engine's orientation.
-        let mut force_n = [0.0; 3];
-        for f in sample.rotor_forces_n {
-            for (total, component) in force_n.iter_mut().zip(f) {
-                *total += component;
-            }
-        }
-        let arrow_m = rotate(conjugate(engine_rotation), force_n).map(|c| c * FORCE_ARROW_M_PER_N);
-        stream
-            .log(
-                "world/engine/rotor_force",
-                &Arrows3D::from_vectors([arrow_m])
-                    .with_colors([[0, 160, 255]])
-                    .with_labels(["rotor force"]),
-            )
-            .map_err(err)?;
-
-        if let Some(receiver) = &sample.receiver {
-            let origin_m = run.receiver_origin_m.unwrap_or(receiver.position_m);
-            stream
-                .log("world/receiver", &pose(receiver, origin_m, gain))
-                .map_err(err)?;
-        }
-
-        if !sample.node_displacements_m.is_empty() {
-            let strips = sample
-                .node_displacements_m
-                .iter()
-                .enumerate()
-                .map(|(i, nodes)| {
-                    let x = i as f64 * MOUNT_SPACING_M;
-                    nodes
-                        .iter()
-                        .enumerate()
-                        .map(|(n, u)| [x, 0.0, -(n as f64) * NODE_SPACING_M + gain * u])
-                        .collect::<Vec<_>>()
-                });
-            let labels = run
-                .mount_names
-                .iter()
-                .take(sample.node_displacements_m.len())
-                .cloned();
+        // The arrows are children of the engine, so they are drawn in the engine's frame:
+        // the world-frame forces are rotated back by the engine's orientation.
+        for ((name, force_n), rotor) in run
+            .rotor_names
+            .iter()
+            .zip(sample.rotor_forces_n)
+            .zip(&geometry.rotors)
+        {
+            let arrow_m =
+                rotate(conjugate(engine_rotation), *force_n).map(|c| c / geometry.force_n_per_m);
             stream
                 .log(
-                    "world/mounts",
-                    &LineStrips3D::new(strips)
-                        .with_radii([0.002_f32])
-                        .with_labels(labels),
+                    format!("world/engine/rotors/{name}"),
+                    &Arrows3D::from_vectors([f32s(arrow_m)])
+                        .with_origins([f32s(rotor.point_m)])
+                        .with_colors([[0u8, 160, 255]])
+                        .with_labels([name.clone()]),
                 )
                 .map_err(err)?;
+        }
+
+        let receiver_pose = match &sample.receiver {
+            Some(receiver) => {
+                let origin_m = run.receiver_origin_m.unwrap_or(receiver.position_m);
+                stream
+                    .log("world/receiver", &pose(receiver, origin_m, gain))
+                    .map_err(err)?;
+                Some(displayed(receiver, origin_m, gain))
+            }
+            None => None,
+        };
+
+        for (i, mount) in geometry.mounts.iter().enumerate() {
+            let top = engine_pose.apply(mount.engine_point_m);
+            let bottom = match &receiver_pose {
+                Some(p) => p.apply(mount.receiver_point_m),
+                None => mount.receiver_point_m,
+            };
+            let nodes = sample.node_displacements_m.get(i);
+            let origin = run.nodes_origin_m.as_ref().and_then(|o| o.get(i));
+            let points: Vec<[f64; 3]> = match (nodes, origin) {
+                (Some(u), Some(u0)) if u.len() == mount.node_fractions.len() && u.len() >= 2 => {
+                    let last = u.len() - 1;
+                    let end_top = u[0] - u0[0];
+                    let end_bottom = u[last] - u0[last];
+                    mount
+                        .node_fractions
+                        .iter()
+                        .enumerate()
+                        .map(|(n, &s)| {
+                            // The node's own deformation: its displacement less the line
+                            // between the ends' (which the bodies' poses already show).
+                            let own = (u[n] - u0[n]) - ((1.0 - s) * end_top + s * end_bottom);
+                            std::array::from_fn(|k| {
+                                top[k] + s * (bottom[k] - top[k]) + gain * own * mount.direction[k]
+                            })
+                        })
+                        .collect()
+                }
+                _ => vec![top, bottom],
+            };
+            stream
+                .log(
+                    format!("world/mounts/{}", mount.name),
+                    &LineStrips3D::new([points.iter().map(|p| f32s(*p)).collect::<Vec<_>>()])
+                        .with_radii([0.004_f32])
+                        .with_colors([[40u8, 40, 40]])
+                        .with_labels([mount.name.clone()]),
+                )
+                .map_err(err)?;
+            if points.len() > 2 {
+                stream
+                    .log(
+                        format!("world/mounts/{}/nodes", mount.name),
+                        &Points3D::new(points.iter().map(|p| f32s(*p)))
+                            .with_radii([0.006_f32])
+                            .with_colors(mount.node_materials.iter().map(|m| material_color(m))),
+                    )
+                    .map_err(err)?;
+            }
         }
         Ok(())
     }
@@ -587,7 +721,9 @@ impl Recorder for RerunRecorder {
         self.log_start(stream, info)?;
         self.run = Some(RunState {
             transmitted_paths: transmitted_paths(info),
-            mount_names: info.mount_names.clone(),
+            force_paths: force_paths(info),
+            rotor_names: info.rotor_names.clone(),
+            nodes_origin_m: None,
             rotor_count: info.rotor_names.len(),
             receiver_is_body: info.receiver_is_body,
             engine_origin_m: None,
@@ -682,6 +818,9 @@ impl RerunRecorder {
         }
         if run.receiver_origin_m.is_none() {
             run.receiver_origin_m = sample.receiver.map(|r| r.position_m);
+        }
+        if run.nodes_origin_m.is_none() && !sample.node_displacements_m.is_empty() {
+            run.nodes_origin_m = Some(sample.node_displacements_m.to_vec());
         }
         run.series.push(sample);
         let index = run.sample_count;
@@ -795,16 +934,112 @@ fn write_error(target: &Path, reason: impl std::fmt::Display) -> Error {
 }
 
 /// `transmitted/<mount>` for each mount; the name is one path part, whatever it contains.
-fn transmitted_paths(info: &RunInfo) -> Vec<EntityPath> {
+fn mount_paths(info: &RunInfo, leaf: &str) -> Vec<EntityPath> {
     info.mount_names
         .iter()
         .map(|name| {
             EntityPath::from(vec![
-                EntityPathPart::new("transmitted"),
+                EntityPathPart::new("mounts"),
                 EntityPathPart::new(name.as_str()),
+                EntityPathPart::new(leaf),
             ])
         })
         .collect()
+}
+
+/// `mounts/<mount>/transmitted`, in the scene's order.
+fn transmitted_paths(info: &RunInfo) -> Vec<EntityPath> {
+    mount_paths(info, "transmitted")
+}
+
+/// `mounts/<mount>/bottom_force`, in the scene's order.
+fn force_paths(info: &RunInfo) -> Vec<EntityPath> {
+    mount_paths(info, "bottom_force")
+}
+
+/// The layout every recording opens with (module documentation).
+pub fn blueprint(info: &RunInfo) -> rerun::blueprint::Blueprint {
+    use rerun::blueprint::components::PanelState;
+    use rerun::blueprint::{
+        Blueprint, BlueprintPanel, ContainerLike, Horizontal, SelectionPanel, Spatial3DView,
+        TextDocumentView, TimePanel, TimeSeriesView, Vertical,
+    };
+    let transmitted: Vec<String> = transmitted_paths(info)
+        .iter()
+        .map(|p| p.to_string())
+        .collect();
+    let plots: Vec<ContainerLike> = vec![
+        TimeSeriesView::new("transmitted acceleration [m/s^2]")
+            .with_origin("/")
+            .with_contents(transmitted)
+            .into(),
+        TimeSeriesView::new("engine acceleration [m/s^2]")
+            .with_origin("/engine/acceleration")
+            .into(),
+        TimeSeriesView::new("crank speed [rpm]")
+            .with_origin("/crank/rpm")
+            .into(),
+        TimeSeriesView::new("crank angle [deg]")
+            .with_origin("/crank/angle_deg")
+            .into(),
+        TextDocumentView::new("run").with_origin("/run").into(),
+    ];
+    Blueprint::new(
+        Horizontal::new([
+            Spatial3DView::new("engine on its mounts")
+                .with_origin("/world")
+                .into(),
+            Vertical::new(plots)
+                .with_row_shares([3.0, 2.0, 1.0, 1.0, 1.5])
+                .into(),
+        ])
+        .with_column_shares([3.0, 2.0]),
+    )
+    .with_auto_views(false)
+    // The views get the room: the side panels fold away, the timeline stays.
+    .with_blueprint_panel(BlueprintPanel::new().with_state(PanelState::Collapsed))
+    .with_selection_panel(SelectionPanel::new().with_state(PanelState::Collapsed))
+    .with_time_panel(
+        TimePanel::new()
+            .with_state(PanelState::Collapsed)
+            .with_timeline(SIM_TIME),
+    )
+}
+
+/// A material's colour in the 3D view.
+fn material_color(name: &str) -> [u8; 3] {
+    match name {
+        "aluminium" => [190, 195, 205],
+        "steel" => [90, 95, 110],
+        "rubber" => [20, 20, 20],
+        _ => [150, 90, 200],
+    }
+}
+
+fn f32s(v: [f64; 3]) -> [f32; 3] {
+    v.map(|c| c as f32)
+}
+
+/// A body's displayed pose as a map of body-frame points to world points.
+struct DisplayedPose {
+    translation_m: [f64; 3],
+    rotation_xyzw: [f64; 4],
+}
+
+impl DisplayedPose {
+    fn apply(&self, local_m: [f64; 3]) -> [f64; 3] {
+        let r = rotate(self.rotation_xyzw, local_m);
+        std::array::from_fn(|i| self.translation_m[i] + r[i])
+    }
+}
+
+fn displayed(body: &BodySample, origin_m: [f64; 3], gain: f64) -> DisplayedPose {
+    DisplayedPose {
+        translation_m: std::array::from_fn(|i| {
+            origin_m[i] + gain * (body.position_m[i] - origin_m[i])
+        }),
+        rotation_xyzw: unit_quaternion(body.orientation_xyzw),
+    }
 }
 
 /// The body's displayed pose: its displacement from `origin_m` multiplied by `gain`, and its
@@ -851,7 +1086,14 @@ fn rotate(q: [f64; 4], v: [f64; 3]) -> [f64; 3] {
 }
 
 /// The `mountsim` document: version, scene, rates and chains.
-fn metadata_markdown(info: &RunInfo) -> String {
+fn metadata_markdown(info: &RunInfo, options: &RerunOptions) -> String {
+    let scales = match &options.geometry {
+        Some(g) => format!(
+            "- 3D view: displacements x{} (the time series are true); force arrows {} N per m\n",
+            options.display_gain, g.force_n_per_m
+        ),
+        None => String::new(),
+    };
     let mut text = format!(
         "# mountsim {}\n\n\
          - scene: `{}`\n\
@@ -870,6 +1112,7 @@ fn metadata_markdown(info: &RunInfo) -> String {
         },
         info.rotor_names.join(", "),
     );
+    text.push_str(&scales);
     for chain in &info.chains {
         text.push_str(&format!(
             "\n## mount `{}`\n\n\

@@ -2,14 +2,17 @@
 """Check a mountsim Rerun recording with the Python Rerun SDK (the reader other tools use).
 
     python check_rrd.py FILE.rrd [--expect-entity PATH ...] [--min-rows N]
+                                 [--expect-view CLASS=NAME ...]
 
 It checks that the file starts with the RRD magic ("RRF2") and holds exactly one recording
 of the application "mountsim", read through its footer (manifest) with
 `rerun.experimental.RrdReader(path).store()`, so a file whose writer was not finished fails;
-that every expected entity (such as transmitted/front_left; a leading "/" is optional) is
-there; that every `transmitted/<mount>` series, and there must be at least one, has at least
-N rows on the `sim_time` timeline; and that no entity has the same component both static and
-temporal (static data would hide the temporal data). If the `rerun` CLI is available
+that every expected entity (such as mounts/front_left/transmitted; a leading "/" is optional) is
+there; that every `mounts/<mount>/transmitted` series, and there must be at least one, has at
+least N rows on the `sim_time` timeline; that no entity has the same component both static
+and temporal (static data would hide the temporal data); and that the file carries one
+blueprint whose views include every expected `CLASS=NAME` (such as `3D=engine on its
+mounts` or `TimeSeries=transmitted acceleration [m/s^2]`). If the `rerun` CLI is available
 (`python -m rerun`, shipped with the SDK), it also runs `rerun rrd verify FILE`. It prints one
 line, "check_rrd: OK: ...", or "check_rrd: FAIL: ..." on stderr and exits with status 1.
 
@@ -27,7 +30,8 @@ from collections import defaultdict
 RRD_FOURCC = b"RRF2"
 APPLICATION_ID = "mountsim"
 SIM_TIME = "sim_time"
-TRANSMITTED = "/transmitted/"
+MOUNTS = "/mounts/"
+TRANSMITTED = "/transmitted"
 
 
 class CheckError(Exception):
@@ -110,7 +114,28 @@ def verify_with_cli(path):
     return "rrd verify passed"
 
 
-def check(path, expect_entities, min_rows, run_cli):
+def read_blueprint_views(path):
+    """The (class, name) of every view of the file's one blueprint."""
+    import rerun.experimental as rrx
+
+    reader = rrx.RrdReader(path)
+    blueprints = reader.blueprints()
+    if len(blueprints) != 1:
+        raise CheckError(f"{len(blueprints)} blueprints in the file, expected 1")
+    store = reader.store(store=blueprints[0])
+    views = set()
+    for chunk in store.stream():
+        batch = chunk.to_record_batch()
+        names = batch.schema.names
+        if "ViewBlueprint:class_identifier" in names and "ViewBlueprint:display_name" in names:
+            classes = batch.column("ViewBlueprint:class_identifier").to_pylist()
+            labels = batch.column("ViewBlueprint:display_name").to_pylist()
+            for c, n in zip(classes, labels):
+                views.add((c[0] if c else "", n[0] if n else ""))
+    return views
+
+
+def check(path, expect_entities, min_rows, run_cli, expect_views=()):
     """Checks the recording at `path`; returns the one-line report or raises CheckError."""
     with open(path, "rb") as stream:
         head = stream.read(len(RRD_FOURCC))
@@ -125,9 +150,13 @@ def check(path, expect_entities, min_rows, run_cli):
             f"missing entities {missing}; the file has {sorted(entities)}"
         )
 
-    transmitted = sorted(e for e in entities if e.startswith(TRANSMITTED))
+    transmitted = sorted(
+        e for e in entities if e.startswith(MOUNTS) and e.endswith(TRANSMITTED)
+    )
     if not transmitted:
-        raise CheckError(f"no {TRANSMITTED}<mount> series; the file has {sorted(entities)}")
+        raise CheckError(
+            f"no {MOUNTS}<mount>{TRANSMITTED} series; the file has {sorted(entities)}"
+        )
     short = {e: rows[(e, SIM_TIME)] for e in transmitted if rows[(e, SIM_TIME)] < min_rows}
     if short:
         raise CheckError(f"fewer than {min_rows} rows on {SIM_TIME}: {short}")
@@ -136,10 +165,16 @@ def check(path, expect_entities, min_rows, run_cli):
     if shadowed:
         raise CheckError(f"components both static and temporal (the static hides the rest): {shadowed}")
 
+    views = read_blueprint_views(path)
+    missing_views = [v for v in expect_views if tuple(v.split("=", 1)) not in views]
+    if missing_views:
+        raise CheckError(f"blueprint lacks the views {missing_views}; it has {sorted(views)}")
+
     note = verify_with_cli(path) if run_cli else "rrd verify skipped"
     counts = ", ".join(f"{e.lstrip('/')}={rows[(e, SIM_TIME)]}" for e in transmitted)
     return (
         f"{path}: {len(entities)} entities, {len(expect_entities)} expected present; "
+        f"blueprint with {len(views)} views, {len(expect_views)} expected present; "
         f"{SIM_TIME} rows: {counts}; {note}"
     )
 
@@ -152,21 +187,30 @@ def main():
         action="append",
         default=[],
         metavar="PATH",
-        help="an entity that must be present (repeatable), e.g. transmitted/front_left",
+        help="an entity that must be present (repeatable), e.g. mounts/front_left/transmitted",
     )
     parser.add_argument(
         "--min-rows",
         type=int,
         default=1,
         metavar="N",
-        help="the least number of sim_time rows of each transmitted/<mount> series (default 1)",
+        help="the least number of sim_time rows of each mounts/<mount>/transmitted series (default 1)",
+    )
+    parser.add_argument(
+        "--expect-view",
+        action="append",
+        default=[],
+        metavar="CLASS=NAME",
+        help="a view the blueprint must hold (repeatable), e.g. '3D=engine on its mounts'",
     )
     parser.add_argument(
         "--no-cli", action="store_true", help="do not run `python -m rerun rrd verify`"
     )
     args = parser.parse_args()
     try:
-        report = check(args.rrd, args.expect_entity, args.min_rows, not args.no_cli)
+        report = check(
+            args.rrd, args.expect_entity, args.min_rows, not args.no_cli, args.expect_view
+        )
     except (CheckError, OSError) as e:
         print(f"check_rrd: FAIL: {args.rrd}: {e}", file=sys.stderr)
         return 1
