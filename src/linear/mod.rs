@@ -22,6 +22,19 @@
 //! `f_0 = -(-A/B u_0 + 1/B u_N)`, `f_N = -(1/B u_0 - D/B u_N)` along `d`. That leaves a
 //! 6x6 or 12x12 complex solve per order and speed; [`LinearModel::steady_full`] solves the
 //! uncondensed system instead, as a check.
+//!
+//! # Viscoelastic springs
+//!
+//! A chain spring of a viscoelastic material (a relaxed spring `k_inf` in parallel with
+//! Maxwell branches `(k_j, c_j = k_j tau_j)`, see [`crate::mount::LumpedChain::spring_law`])
+//! enters [`LinearModel::stiffness`] with its relaxed stiffness `k_inf` and
+//! [`LinearModel::damping`] with nothing: the static equilibrium is the relaxed one. The
+//! steady state uses its complex stiffness `k*(Omega) = k_inf + sum_j k_j i Omega tau_j /
+//! (1 + i Omega tau_j)` at each order's frequency, in the condensed chains and in the full
+//! solve alike ([`LinearModel::viscoelastic`]). The stable steps use its glassy stiffness
+//! `k_inf + sum_j k_j` ([`LinearModel::glassy_stiffness`]): the time domain's exact
+//! exponential branch update is unconditionally stable, and its stiffness over a step never
+//! exceeds the glassy one.
 
 mod steady;
 
@@ -92,6 +105,40 @@ pub struct LinearModel {
     body_stiffness: DMatrix<f64>,
     /// Each mount's maps.
     pub mounts: Vec<MountMaps>,
+    /// The viscoelastic chain springs, whose stiffness depends on frequency.
+    pub viscoelastic: Vec<ViscoelasticSpring>,
+    /// The stiffness matrix with every viscoelastic spring at its glassy stiffness, N/m (the
+    /// stable steps are computed on it).
+    pub glassy_stiffness: DMatrix<f64>,
+}
+
+/// A viscoelastic chain spring of the linear model: where its ends sit in `q` and its law.
+#[derive(Debug, Clone)]
+pub struct ViscoelasticSpring {
+    /// The map of its engine-side end, `(dof, coefficient)` pairs.
+    pub top: Vec<(usize, f64)>,
+    /// The map of its receiver-side end.
+    pub bottom: Vec<(usize, f64)>,
+    /// Its law in N/m: `k_inf` and the branches `(k_j, tau_j)`.
+    pub law: crate::material::PronySeries,
+}
+
+impl LinearModel {
+    /// Adds to `z` (complex, over all DOFs) `k*(omega) - k_inf` of every viscoelastic spring:
+    /// with [`LinearModel::stiffness`] (which holds `k_inf`) it makes the dynamic stiffness
+    /// of the viscoelastic chains at `omega_rad_s`.
+    pub fn add_viscoelastic_part(&self, z: &mut DMatrix<num_complex::Complex64>, omega_rad_s: f64) {
+        for v in &self.viscoelastic {
+            let extra = v.law.complex_modulus_pa(omega_rad_s) - v.law.relaxed_modulus_pa;
+            let mut e: Row = v.top.clone();
+            e.extend(v.bottom.iter().map(|&(i, c)| (i, -c)));
+            for &(i, ci) in &e {
+                for &(j, cj) in &e {
+                    z[(i, j)] += extra * (ci * cj);
+                }
+            }
+        }
+    }
 }
 
 /// The map of a body point's displacement along `n`: `[n, r x n]`.
@@ -190,6 +237,7 @@ impl LinearModel {
         };
 
         let mut maps = Vec::new();
+        let mut viscoelastic = Vec::new();
         for (mi, m) in model.mounts.iter().enumerate() {
             let d = m.direction.into_inner();
             let engine_lever = model.engine.world_point(&m.engine_point_m) - engine_com;
@@ -237,6 +285,13 @@ impl LinearModel {
                     s.stiffness_n_m,
                 );
                 add_spring(&mut damping, &node_row(j), &node_row(j + 1), *c);
+                if let Some(law) = m.chain.spring_law(j) {
+                    viscoelastic.push(ViscoelasticSpring {
+                        top: node_row(j),
+                        bottom: node_row(j + 1),
+                        law,
+                    });
+                }
             }
             maps.push(MountMaps {
                 engine_axial,
@@ -252,6 +307,7 @@ impl LinearModel {
                 damping[(i, j)] += body_damping[(i, j)];
             }
         }
+        let glassy_stiffness = stiffness.clone();
         let mut linear = LinearModel {
             dofs,
             mass,
@@ -262,8 +318,16 @@ impl LinearModel {
             body_damping,
             body_stiffness,
             mounts: maps,
+            viscoelastic,
+            glassy_stiffness,
         };
         linear.add_preload_stiffness(model);
+        let mut glassy = linear.stiffness.clone();
+        for v in &linear.viscoelastic {
+            let extra = v.law.glassy_modulus_pa() - v.law.relaxed_modulus_pa;
+            add_spring(&mut glassy, &v.top, &v.bottom, extra);
+        }
+        linear.glassy_stiffness = glassy;
         linear
     }
 
@@ -355,11 +419,13 @@ impl LinearModel {
     /// and `h < 2 m / c` for a pure dashpot. The limit is the smallest over all modes, since
     /// a heavily damped slow mode can bind before the fastest one. For the bodies, the modes
     /// have every interior chain node held (the explicit coupling sees the first chain spring
-    /// whole); for each chain, its modes with both ends held.
+    /// whole); for each chain, its modes with both ends held. Viscoelastic springs count with
+    /// their glassy stiffness and no dashpot ([`LinearModel::glassy_stiffness`]): their
+    /// branches are updated exactly, with a stiffness over a step at most the glassy one.
     pub fn stable_steps(&self) -> Result<(f64, f64)> {
         let nb = self.dofs.bodies();
         let body = stable_step(
-            &self.stiffness.view((0, 0), (nb, nb)).into_owned(),
+            &self.glassy_stiffness.view((0, 0), (nb, nb)).into_owned(),
             &self.body_mass,
             &self.damping.view((0, 0), (nb, nb)).into_owned(),
         )?;
@@ -370,7 +436,7 @@ impl LinearModel {
             }
             let block = |a: &DMatrix<f64>| a.view((s, s), (len, len)).into_owned();
             chain = chain.min(stable_step(
-                &block(&self.stiffness),
+                &block(&self.glassy_stiffness),
                 &block(&self.mass),
                 &block(&self.damping),
             )?);

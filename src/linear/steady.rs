@@ -4,7 +4,7 @@ use nalgebra::{DMatrix, DVector, Vector3};
 use num_complex::Complex64;
 
 use super::LinearModel;
-use crate::model::{rpm_to_rad_s, Model};
+use crate::model::{rpm_to_rad_s, Model, MountModel};
 use crate::tmm::{point_mass, spring, TransferMatrix};
 
 /// The response at one order.
@@ -67,18 +67,26 @@ impl SteadyPoint {
     }
 }
 
+/// The complex stiffness `k*(omega)` of spring `j` of a mount's chain: `k + i omega c` with
+/// its dashpot, or the law's `k*(omega)` for a viscoelastic spring (whose dashpot is zero).
+fn spring_stiffness(mount: &MountModel, j: usize, omega: f64) -> Complex64 {
+    let s = &mount.chain.springs()[j];
+    match s.relaxation {
+        Some(_) => mount
+            .chain
+            .spring_stiffness_n_m(j, omega, crate::tmm::Damping::Hysteretic),
+        None => Complex64::new(s.stiffness_n_m, omega * mount.dashpots_n_s_m[j]),
+    }
+}
+
 /// The transfer matrix of a chain without its end masses at `omega`:
 /// `S(k*_(N-1)) M(m_(N-1)) ... M(m_1) S(k*_0)`.
-fn inner_chain_matrix(
-    masses: &[f64],
-    stiffness: impl Iterator<Item = f64>,
-    dashpots: &[f64],
-    omega: f64,
-) -> TransferMatrix {
+fn inner_chain_matrix(mount: &MountModel, omega: f64) -> TransferMatrix {
+    let masses = mount.chain.node_masses_kg();
     let mut t = point_mass(0.0, 0.0);
     let last = masses.len() - 1;
-    for (j, (k, c)) in stiffness.zip(dashpots).enumerate() {
-        t = spring(Complex64::new(k, omega * c)) * t;
+    for j in 0..mount.chain.springs().len() {
+        t = spring(spring_stiffness(mount, j, omega)) * t;
         if j + 1 < last {
             t = point_mass(masses[j + 1], omega) * t;
         }
@@ -124,12 +132,7 @@ impl LinearModel {
                 }
                 let mut condensed = Vec::with_capacity(model.mounts.len());
                 for (m, maps) in model.mounts.iter().zip(&self.mounts) {
-                    let t = inner_chain_matrix(
-                        m.chain.node_masses_kg(),
-                        m.chain.springs().iter().map(|s| s.stiffness_n_m),
-                        &m.dashpots_n_s_m,
-                        w,
-                    );
+                    let t = inner_chain_matrix(m, w);
                     let (a, b, d) = (t[(0, 0)], t[(0, 1)], t[(1, 1)]);
                     let k_ee = -a / b;
                     let k_en = Complex64::new(1.0, 0.0) / b;
@@ -188,12 +191,13 @@ impl LinearModel {
             .into_iter()
             .map(|order| {
                 let w = order * omega;
-                let z = DMatrix::<Complex64>::from_fn(n, n, |i, j| {
+                let mut z = DMatrix::<Complex64>::from_fn(n, n, |i, j| {
                     Complex64::new(
                         self.stiffness[(i, j)] - w * w * self.mass[(i, j)],
                         w * self.damping[(i, j)],
                     )
                 });
+                self.add_viscoelastic_part(&mut z, w);
                 let mut f = DVector::zeros(n);
                 let fb = self.excitation(model, order, omega);
                 for i in 0..nb {
@@ -214,10 +218,7 @@ impl LinearModel {
                         x[self.dofs.chain_start[mi] + len - 1]
                     };
                     let last = m.chain.springs().len() - 1;
-                    let k = Complex64::new(
-                        m.chain.springs()[last].stiffness_n_m,
-                        w * m.dashpots_n_s_m[last],
-                    );
+                    let k = spring_stiffness(m, last, w);
                     transmitted.push(un * (-w * w));
                     bottom.push(k * (before - un));
                 }

@@ -244,17 +244,6 @@ impl Model {
             let chain = LumpedChain::of_mount(&mount, &lumping)
                 .map_err(|e| ctx.err(field(&format!("lumping.{}", e.field)), e.reason))?;
             check_chain(&ctx, &field("mount"), &chain)?;
-            if chain.is_viscoelastic() {
-                let blame = match &mount_path {
-                    Some(_) => field("mount_file"),
-                    None => field("mount"),
-                };
-                return Err(ctx.err(
-                    blame,
-                    "has a viscoelastic material, which the time domain and the linear model do \
-                     not integrate yet (only bands, frf and design evaluate its E*(omega))",
-                ));
-            }
             if let Some(f) = spec.lumping.f_max_hz {
                 let f_exc = max_excitation_hz(&rotors, &speed);
                 if f < f_exc {

@@ -1,7 +1,33 @@
 //! A mount's lumped chain integrated by mountsim's own symplectic Euler, sub-stepped inside
 //! each rigid-body step.
+//!
+//! A viscoelastic spring's force is `k_inf e + sum_j s_j` (`e` its compression). Each branch
+//! force `s_j` is an internal variable, advanced every sub-step with the exact exponential
+//! update of [`crate::material::viscoelastic::MaxwellStep`] over the compression increment
+//! since the previous sub-step: `s_j <- exp(-h / tau_j) s_j + k_j tau_j (1 - exp(-h / tau_j))
+//! de / h`. The update is unconditionally stable whatever `h / tau_j`, and its stiffness over
+//! a step is at most `k_j`, so the stable step is that of the glassy spring
+//! ([`crate::linear::LinearModel::stable_steps`]). A run starts at the relaxed static
+//! equilibrium with every branch force zero.
 
+use crate::material::viscoelastic::MaxwellStep;
+use crate::material::PronyTerm;
 use crate::model::MountModel;
+
+/// The Maxwell branches of one viscoelastic spring.
+#[derive(Debug, Clone)]
+struct Branches {
+    /// The spring's index in the chain.
+    spring: usize,
+    /// The branches `(k_j, tau_j)`, N/m and s.
+    terms: Vec<PronyTerm>,
+    /// Their update coefficients for the current sub-step.
+    steps: Vec<MaxwellStep>,
+    /// The branch forces, N.
+    forces_n: Vec<f64>,
+    /// The spring's compression at the last update, m.
+    compression_m: f64,
+}
 
 /// The state of one chain: axial displacements and velocities of every node along `d`
 /// (nodes 0 and N are the attachment ends, prescribed by the bodies).
@@ -16,6 +42,8 @@ pub struct ChainState {
     inverse_mass: Vec<f64>,
     gravity_axial_m_s2: f64,
     forces: Vec<f64>,
+    branches: Vec<Branches>,
+    branch_step_s: f64,
 }
 
 /// The end forces of a chain over one body step: the compression of its first and last
@@ -49,8 +77,27 @@ impl ChainState {
                 .collect(),
             gravity_axial_m_s2,
             forces: vec![0.0; n - 1],
+            branches: (0..n - 1)
+                .filter_map(|i| {
+                    mount.chain.spring_law(i).map(|law| Branches {
+                        spring: i,
+                        steps: Vec::new(),
+                        forces_n: vec![0.0; law.terms.len()],
+                        terms: law.terms,
+                        compression_m: u_m[i] - u_m[i + 1],
+                    })
+                })
+                .collect(),
+            branch_step_s: f64::NAN,
             u_m,
         }
+    }
+
+    /// The branch forces of every viscoelastic spring, N: `(spring, forces)`.
+    pub fn branch_forces_n(&self) -> impl Iterator<Item = (usize, &[f64])> + '_ {
+        self.branches
+            .iter()
+            .map(|b| (b.spring, b.forces_n.as_slice()))
     }
 
     /// Advances the interior nodes over one body step of `substeps` steps of `h_s`, with the
@@ -68,6 +115,12 @@ impl ChainState {
         let last = n - 1;
         let mut top_sum = 0.0;
         let mut bottom_sum = 0.0;
+        if h_s != self.branch_step_s {
+            for b in &mut self.branches {
+                b.steps = b.terms.iter().map(|t| MaxwellStep::new(t, h_s)).collect();
+            }
+            self.branch_step_s = h_s;
+        }
         for j in 0..substeps {
             let tau = j as f64 * h_s;
             self.u_m[0] = top.0 + tau * top.1;
@@ -77,6 +130,18 @@ impl ChainState {
             for i in 0..last {
                 self.forces[i] = self.stiffness[i] * (self.u_m[i] - self.u_m[i + 1])
                     + self.damping[i] * (self.v_m_s[i] - self.v_m_s[i + 1]);
+            }
+            for b in &mut self.branches {
+                let i = b.spring;
+                let compression = self.u_m[i] - self.u_m[i + 1];
+                let increment = compression - b.compression_m;
+                b.compression_m = compression;
+                let mut sum = 0.0;
+                for (force, step) in b.forces_n.iter_mut().zip(&b.steps) {
+                    *force = step.advance(*force, increment);
+                    sum += *force;
+                }
+                self.forces[i] += sum;
             }
             for i in 1..last {
                 let a = (self.forces[i - 1] - self.forces[i]) * self.inverse_mass[i]
