@@ -65,9 +65,11 @@ pub const MAX_COMPUTE_S: f64 = 12.0 * 3600.0;
 /// measured on the standard periodic scene, 782 B per sample of 65 values.
 const MCAP_BYTES_PER_VALUE: f64 = 12.0;
 
-/// Computing time per body step and per chain-node update, s: fitted to the standard
-/// scenes' criterion timings on the development machine (2 cores); a rough guide.
-const STEP_COST_S: f64 = 1.5e-6;
+/// Computing time per body step and per chain-node update, s: together the 3.1 us per step
+/// of the standard periodic scene that criterion measured on the development machine
+/// (2 cores; `benches/simulation.rs`), of which 0.8 us are its chains' node updates. A
+/// rough guide for refusing absurd runs, not a prediction.
+const STEP_COST_S: f64 = 2.3e-6;
 const NODE_UPDATE_COST_S: f64 = 5e-9;
 
 /// Refuses, before any work, a run whose recordings or computing time would be absurd,
