@@ -381,3 +381,41 @@ fn viscoelastic_run_up_matches_steady_solve_in_rpm_bands() {
         assert!(worst < tolerance, "{name}: worst band error {worst}");
     }
 }
+
+/// `modes` with viscoelastic springs: every mode below 700 Hz of the viscoelastic standard
+/// scene is a converged fixed point, its frequency the same mode's frequency of the model
+/// evaluated there (to 1e-9), and the first surge mode's damping ratio is half the rubber's
+/// loss factor at its frequency within 10 % (the aluminium and the lateral springs share
+/// none of the loss).
+#[test]
+fn viscoelastic_modes_converge_at_their_own_frequency() {
+    let model = model_of(&scene_value("standard-periodic-ve-3000rpm"));
+    let linear = LinearModel::assemble(&model);
+    let modes = linear.modes_below(700.0);
+    assert!(modes.len() >= 20);
+    for (i, (f, _, _, iterations)) in modes.iter().enumerate() {
+        assert!(
+            *iterations < mountsim::linear::MODE_MAX_ITERATIONS,
+            "mode {i}"
+        );
+        let (k, _) = linear.matrices_at(std::f64::consts::TAU * f);
+        let mut again = linear.clone();
+        again.stiffness = k;
+        again.viscoelastic.clear();
+        let g = again.modes()[i].0;
+        assert!((g - f).abs() <= 1e-9 * f, "mode {i}: {f} against {g}");
+    }
+    let (f, zeta, _, _) = modes
+        .iter()
+        .find(|m| m.0 > 50.0)
+        .expect("a surge mode")
+        .clone();
+    let rubber = shipped("fig10-material-ve").cell()[1].material.clone();
+    let eta = rubber.relaxation.as_ref().expect("law").loss_factor(f);
+    eprintln!(
+        "first surge mode {f:.3} Hz: zeta {zeta:.5}, eta/2 there {:.5}; iterations per mode {:?}",
+        eta / 2.0,
+        modes.iter().map(|m| m.3).collect::<Vec<_>>()
+    );
+    assert!((zeta / (eta / 2.0) - 1.0).abs() < 0.1, "{zeta} {eta}");
+}

@@ -245,6 +245,8 @@ pub struct ModeReport {
     pub dominant: String,
     /// Its share (0..1).
     pub share: f64,
+    /// Fixed-point iterations at the mode's own frequency (0 without viscoelastic springs).
+    pub iterations: usize,
 }
 
 /// The names of the body DOFs.
@@ -253,10 +255,9 @@ const BODY_DOFS: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];
 /// The modes of a model with their dominant motions.
 pub fn modes(model: &Model, linear: &LinearModel, f_max_hz: f64) -> Vec<ModeReport> {
     linear
-        .modes()
+        .modes_below(f_max_hz)
         .into_iter()
-        .filter(|(f, _, _)| *f <= f_max_hz)
-        .map(|(f, zeta, phi)| {
+        .map(|(f, zeta, phi, iterations)| {
             let m_phi = &linear.mass * &phi;
             let total: f64 = phi.dot(&m_phi);
             let mut shares: Vec<(String, f64)> = Vec::new();
@@ -283,6 +284,7 @@ pub fn modes(model: &Model, linear: &LinearModel, f_max_hz: f64) -> Vec<ModeRepo
                 damping_ratio: zeta,
                 dominant,
                 share,
+                iterations,
             }
         })
         .collect()
@@ -293,6 +295,7 @@ pub fn run_modes(args: &ModesArgs) -> Result<()> {
     let (model, _) = crate::load_scene(&args.scene)?;
     let linear = LinearModel::assemble(&model);
     let list = modes(&model, &linear, args.f_max);
+    let viscoelastic = !linear.viscoelastic.is_empty();
     if args.json {
         print_json(&serde_json::json!({ "modes": list }))?;
     } else {
@@ -305,6 +308,13 @@ pub fn run_modes(args: &ModesArgs) -> Result<()> {
                 m.damping_ratio,
                 m.dominant,
                 100.0 * m.share
+            );
+        }
+        if viscoelastic {
+            outln!(
+                "viscoelastic springs at each mode's own frequency (fixed point f = f_i(K(f)), |df/f| < {:e}): at most {} iterations",
+                crate::linear::MODE_TOLERANCE,
+                list.iter().map(|m| m.iterations).max().unwrap_or(0)
             );
         }
     }

@@ -445,8 +445,18 @@ impl LinearModel {
     }
 
     /// Natural modes: `(frequency_hz, damping_ratio, shape)`, ascending. The damping ratio is
-    /// the modal one, `phi^T C phi / (2 omega phi^T M phi)`.
+    /// the modal one, `phi^T C phi / (2 omega phi^T M phi)`. Viscoelastic springs count with
+    /// their relaxed stiffness and no damping here; [`LinearModel::modes_below`] evaluates
+    /// them at each mode's own frequency.
     pub fn modes(&self) -> Vec<(f64, f64, DVector<f64>)> {
+        self.modes_of(&self.stiffness, &self.damping)
+    }
+
+    fn modes_of(
+        &self,
+        stiffness: &DMatrix<f64>,
+        damping: &DMatrix<f64>,
+    ) -> Vec<(f64, f64, DVector<f64>)> {
         let Some(chol) = self.mass.clone().cholesky() else {
             return Vec::new();
         };
@@ -454,7 +464,7 @@ impl LinearModel {
         let Some(l_inv) = l.clone().try_inverse() else {
             return Vec::new();
         };
-        let a = &l_inv * &self.stiffness * l_inv.transpose();
+        let a = &l_inv * stiffness * l_inv.transpose();
         let a = (&a + a.transpose()) * 0.5;
         let Some(eig) = SymmetricEigen::try_new(a, f64::EPSILON, EIGEN_MAX_ITERATIONS) else {
             return Vec::new();
@@ -467,7 +477,7 @@ impl LinearModel {
                 let phi = l_inv.transpose() * y;
                 let omega = lambda.max(0.0).sqrt();
                 let m = phi.dot(&(&self.mass * &phi));
-                let c = phi.dot(&(&self.damping * &phi));
+                let c = phi.dot(&(damping * &phi));
                 let zeta = if omega > 0.0 {
                     c / (2.0 * omega * m)
                 } else {
@@ -479,7 +489,88 @@ impl LinearModel {
         modes.sort_by(|a, b| a.0.total_cmp(&b.0));
         modes
     }
+
+    /// The stiffness and damping matrices with every viscoelastic spring evaluated at
+    /// `omega_rad_s`: its storage stiffness `k'(omega)` in `K`, and its loss as the
+    /// equivalent dashpot `k''(omega) / omega` in `C`.
+    pub fn matrices_at(&self, omega_rad_s: f64) -> (DMatrix<f64>, DMatrix<f64>) {
+        let mut k = self.stiffness.clone();
+        let mut c = self.damping.clone();
+        for v in &self.viscoelastic {
+            let star = v.law.complex_modulus_pa(omega_rad_s);
+            add_spring(
+                &mut k,
+                &v.top,
+                &v.bottom,
+                star.re - v.law.relaxed_modulus_pa,
+            );
+            if omega_rad_s > 0.0 {
+                add_spring(&mut c, &v.top, &v.bottom, star.im / omega_rad_s);
+            }
+        }
+        (k, c)
+    }
+
+    /// The natural modes up to `f_max_hz`, each with the viscoelastic springs evaluated at its
+    /// own frequency, and the fixed-point iterations each took.
+    ///
+    /// Method: mode `i` (in ascending order) is the fixed point `f = f_i(K(f))`, where `K(f)`
+    /// holds every viscoelastic spring's storage stiffness `k'(2 pi f)` and `f_i(K)` is the
+    /// `i`-th natural frequency of `(K, M)`. Starting from the relaxed model's `f_i`, each
+    /// iteration re-solves the eigenproblem at the last frequency, until the frequency changes
+    /// by less than 1e-10 relative ([`MODE_TOLERANCE`]; at most [`MODE_MAX_ITERATIONS`]). Since
+    /// `k'` rises slowly with frequency (its logarithmic slope is about `2 eta / pi`, 0.064
+    /// for the rubber), the map is a contraction with a factor of about that slope over two, so
+    /// it converges linearly (measured on the standard periodic scene below 700 Hz: 7 or 8
+    /// iterations for every surge mode, 2 to 11 for the rigid-body modes, 47 for the lowest,
+    /// the engine's lateral mode at 2.3 Hz, whose neighbour lies 11 % above it). The damping
+    /// ratio uses the loss at the same frequency, as the dashpot `k'' / omega`. Without viscoelastic springs this is
+    /// [`LinearModel::modes`] below `f_max_hz`, with zero iterations.
+    pub fn modes_below(&self, f_max_hz: f64) -> Vec<(f64, f64, DVector<f64>, usize)> {
+        let relaxed = self.modes();
+        if self.viscoelastic.is_empty() {
+            return relaxed
+                .into_iter()
+                .filter(|m| m.0 <= f_max_hz)
+                .map(|(f, z, phi)| (f, z, phi, 0))
+                .collect();
+        }
+        let mut out = Vec::new();
+        for (i, (f0, _, _)) in relaxed.iter().enumerate() {
+            if *f0 > f_max_hz {
+                break;
+            }
+            let mut f = *f0;
+            let mut iterations = 0;
+            let mut mode = None;
+            while iterations < MODE_MAX_ITERATIONS {
+                let (k, c) = self.matrices_at(std::f64::consts::TAU * f);
+                let modes = self.modes_of(&k, &c);
+                let Some(m) = modes.into_iter().nth(i) else {
+                    break;
+                };
+                iterations += 1;
+                let change = (m.0 - f).abs() / f.max(f64::MIN_POSITIVE);
+                f = m.0;
+                mode = Some(m);
+                if change < MODE_TOLERANCE {
+                    break;
+                }
+            }
+            if let Some((f, zeta, phi)) = mode {
+                if f <= f_max_hz {
+                    out.push((f, zeta, phi, iterations));
+                }
+            }
+        }
+        out
+    }
 }
+
+/// The relative change of a mode's frequency at which [`LinearModel::modes_below`] stops.
+pub const MODE_TOLERANCE: f64 = 1e-10;
+/// The most fixed-point iterations [`LinearModel::modes_below`] makes per mode.
+pub const MODE_MAX_ITERATIONS: usize = 100;
 
 /// The iteration cap of the symmetric eigen solver. The matrices here are at most a few
 /// hundred rows; the QR sweeps converge in a few per eigenvalue, so hitting the cap means a
