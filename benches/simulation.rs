@@ -1,5 +1,7 @@
 //! Speed of the scene-level computations on the standard scene: the time-domain step loop
-//! (rapier bodies and symplectic chains, with the metrics recorded) and the steady solve.
+//! (rapier bodies and symplectic chains, with the metrics recorded) and the steady solve, each
+//! for the viscous rubber and the viscoelastic one (five Maxwell branches per rubber
+//! element), side by side.
 
 use std::path::Path;
 
@@ -10,37 +12,53 @@ use mountsim::record::Recorder;
 use mountsim::sim::{self, RunOptions};
 
 fn simulation(c: &mut Criterion) {
-    let (model, _) = mountsim::load_scene(Path::new("scenes/standard-periodic-3000rpm.json"))
-        .expect("shipped scene");
-    // 0.2 simulated seconds per iteration (10,000 steps of 2e-5 s), metrics from 0.1 s.
-    let short = model.with_duration(0.2, 0.1);
+    let scenes = [
+        ("standard_periodic", "scenes/standard-periodic-3000rpm.json"),
+        (
+            "standard_periodic_ve",
+            "scenes/standard-periodic-ve-3000rpm.json",
+        ),
+    ];
+    let models: Vec<_> = scenes
+        .iter()
+        .map(|(name, path)| {
+            let (model, _) = mountsim::load_scene(Path::new(path)).expect("shipped scene");
+            (*name, model)
+        })
+        .collect();
     let mut group = c.benchmark_group("time_domain");
     group.sample_size(10);
     group.throughput(Throughput::Elements(10_000));
-    group.bench_function("standard_periodic_0.2s_10k_steps", |b| {
-        b.iter(|| {
-            let mut metrics = MetricsRecorder::new(short.time.metrics_from_s, vec![]);
-            let mut recorders: Vec<&mut dyn Recorder> = vec![&mut metrics];
-            sim::run(&short, &mut recorders, &RunOptions::default(), &mut || {
-                serde_json::Value::Null
+    for (name, model) in &models {
+        // 0.2 simulated seconds per iteration (10,000 steps of 2e-5 s), metrics from 0.1 s.
+        let short = model.with_duration(0.2, 0.1);
+        group.bench_function(format!("{name}_0.2s_10k_steps"), |b| {
+            b.iter(|| {
+                let mut metrics = MetricsRecorder::new(short.time.metrics_from_s, vec![]);
+                let mut recorders: Vec<&mut dyn Recorder> = vec![&mut metrics];
+                sim::run(&short, &mut recorders, &RunOptions::default(), &mut || {
+                    serde_json::Value::Null
+                })
+                .expect("runs");
+                std::hint::black_box(metrics.summary())
             })
-            .expect("runs");
-            std::hint::black_box(metrics.summary())
-        })
-    });
+        });
+    }
     group.finish();
 
-    let linear = LinearModel::assemble(&model);
     let rpms: Vec<f64> = (0..1000).map(|i| 1000.0 + 5.0 * i as f64).collect();
     let mut group = c.benchmark_group("steady");
     group.throughput(Throughput::Elements(rpms.len() as u64));
-    group.bench_function("standard_periodic_1000_rpm_points_3_orders", |b| {
-        b.iter(|| {
-            for &rpm in &rpms {
-                std::hint::black_box(linear.steady(&model, rpm));
-            }
-        })
-    });
+    for (name, model) in &models {
+        let linear = LinearModel::assemble(model);
+        group.bench_function(format!("{name}_1000_rpm_points_3_orders"), |b| {
+            b.iter(|| {
+                for &rpm in &rpms {
+                    std::hint::black_box(linear.steady(model, rpm));
+                }
+            })
+        });
+    }
     group.finish();
 }
 
