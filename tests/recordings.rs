@@ -79,7 +79,11 @@ fn mcap_of_a_real_run_holds_what_the_metrics_used() {
     ] {
         assert_eq!(messages(&bytes, topic).len(), 3000, "{topic}");
     }
-    assert_eq!(stats.message_count, 3000 * (3 + 4));
+    // Plus the Foxglove 3D channels (/tf, /scene) at every SCENE_DECIMATION-th sample.
+    assert_eq!(
+        stats.message_count,
+        3000 * (3 + 4) + 2 * 3000 / mountsim::record::mcap::SCENE_DECIMATION
+    );
     // The RMS recomputed from the file equals the summary's, for every mount.
     let from = summary["window_s"][0].as_f64().expect("window");
     for m in summary["mounts"].as_array().expect("mounts") {

@@ -21,8 +21,18 @@ venv=target/pyenv
 if [ ! -x "$venv/bin/python" ]; then
   python3 -m venv "$venv"
 fi
-"$venv/bin/pip" install --quiet --disable-pip-version-check mcap==1.6.0 rerun-sdk==0.36.3 pyyaml==6.0.3
+"$venv/bin/pip" install --quiet --disable-pip-version-check mcap==1.6.0 rerun-sdk==0.36.3 pyyaml==6.0.3 \
+  jsonschema==4.26.0
 "$venv/bin/python" tests/python/check_mcap.py target/test-recordings/standard.mcap --expect-mounts 4
+
+# The Foxglove 3D channels (/tf, /scene) of real runs, validated against Foxglove's own JSON
+# Schemas (npm @foxglove/schemas, read with node from its jsonschema module).
+npm install --prefix target/foxglove-schemas --no-audit --no-fund --silent @foxglove/schemas@2.1.0
+for f in standard foxglove foxglove-nodes; do
+  "$venv/bin/python" tests/python/check_mcap.py "target/test-recordings/$f.mcap" --expect-mounts 4
+  "$venv/bin/python" tests/python/check_foxglove.py "target/test-recordings/$f.mcap" \
+    target/foxglove-schemas --min-messages 200
+done
 if [ -f target/test-recordings/standard.rrd ]; then
   "$venv/bin/python" tests/python/check_rrd.py target/test-recordings/standard.rrd \
     --expect-entity mounts/front_left/transmitted --min-rows 2000 \

@@ -238,13 +238,21 @@ pub fn run(args: &RunArgs) -> Result<RunSummary> {
     ));
     let reader = metrics.clone();
     let mut mcap = match &mcap_file {
-        Some(f) => Some(McapRecorder::create_named(
-            f.partial_path(),
-            f.target(),
-            McapOptions {
-                node_displacements: args.nodes,
-            },
-        )?),
+        Some(f) => {
+            // The Foxglove 3D channels draw what the Rerun view draws, at the same gain.
+            let mut drawn = geometry.clone();
+            drawn.display_gain = display_gain(&geometry);
+            Some(
+                McapRecorder::create_named(
+                    f.partial_path(),
+                    f.target(),
+                    McapOptions {
+                        node_displacements: args.nodes,
+                    },
+                )?
+                .with_geometry(drawn),
+            )
+        }
         None => None,
     };
 

@@ -15,6 +15,8 @@
 //! | `/mounts/<name>/transmitted`| `time_s`, `transmitted_acceleration_m_s2`, `bottom_force_n`, one channel per mount |
 //! | `/rotors`                   | `time_s`, `crank_angle_rad`, `rpm`, `forces`: \[{`name`, `force_n` \[3\]}\] in the scene's order |
 //! | `/mounts/<name>/nodes`      | `time_s`, `displacements_m` \[n\]; only with [`McapOptions::node_displacements`] |
+//! | `/tf`                       | `foxglove.FrameTransforms`; only with [`McapRecorder::with_geometry`] |
+//! | `/scene`                    | `foxglove.SceneUpdate`; only with [`McapRecorder::with_geometry`] |
 //!
 //! # Metadata records
 //!
@@ -23,7 +25,36 @@
 //! `node_masses_kg`, `stiffness_n_m`, `dashpots_n_s_m`, each a JSON array in a string, since
 //! MCAP metadata values are strings). At the end: `run` (`status` = `completed`, `failed` or
 //! `interrupted`, `time_s` when the run stopped early, `message` when it failed) and, for a
-//! completed run, `summary` (`json`: the summary metrics as JSON).
+//! completed run, `summary` (`json`: the summary metrics as JSON). With geometry, also
+//! `geometry` at the start (`json`: the [`SceneGeometry`], display gain and force scale
+//! included).
+//!
+//! # Foxglove 3D
+//!
+//! Foxglove's 3D panel draws only its own well-known schemas, so with
+//! [`McapRecorder::with_geometry`] the recorder also writes two channels in their official
+//! names and field layouts (the JSON Schemas embedded here are written for this crate; the
+//! test suite validates the messages against the `@foxglove/schemas` package's own). Both
+//! are written at every [`SCENE_DECIMATION`]-th sample only, from the first: they are for
+//! looking at. Their `timestamp`s equal the log time.
+//!
+//! - `/tf` (`foxglove.FrameTransforms`): the frames `engine` and, for a receiver body,
+//!   `receiver`, children of `world`. The translation is `o + g (p - p0)`: the body's
+//!   reference origin `o` ([`BodyGeometry::origin_m`]), plus its displacement since the
+//!   first recorded sample (`p0`) times the display gain `g` ([`SceneGeometry::display_gain`]);
+//!   the rotation is the body's orientation, not amplified.
+//! - `/scene` (`foxglove.SceneUpdate`): one entity per body in its own frame (a cube about
+//!   the centre of mass of size twice the half sizes, the centre of mass and the attachment
+//!   points as spheres, text labels stating the gain and the force scale), `ground` for a
+//!   fixed receiver's attachment points, one `mount/<name>` line strip per mount in `world`
+//!   from the engine attachment point to the receiver attachment point, both moved with
+//!   their displayed bodies (through the chain nodes when the samples carry their
+//!   displacements: each node on the line between the ends plus `g` times its own
+//!   deformation along the axis, coloured by its segment's material), and `rotor_forces`:
+//!   one arrow per rotor at its point in the engine frame, along the force, `|F| / s` long
+//!   with `s` = [`SceneGeometry::force_n_per_m`]. Every entity is sent again in every
+//!   update (lifetime 0, replaced by id), so the panel shows the whole scene from any
+//!   instant it seeks to.
 //!
 //! # Why JSON
 //!
@@ -55,7 +86,10 @@ use serde::ser::{SerializeSeq, Serializer};
 use serde::Serialize;
 use serde_json::{json, Value};
 
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+
 use crate::error::{Error, Result};
+use crate::record::geometry::{BodyGeometry, SceneGeometry};
 use crate::record::{BodySample, MountSample, Recorder, RunInfo, RunOutcome, Sample};
 
 /// The JSON Schema dialect the schemas declare.
@@ -63,6 +97,12 @@ const JSON_SCHEMA_DIALECT: &str = "https://json-schema.org/draft/2020-12/schema"
 
 /// The uncompressed size at which a chunk is closed, bytes.
 const CHUNK_SIZE_BYTES: u64 = 1 << 20;
+
+/// The Foxglove 3D channels (`/tf`, `/scene`) are written at every this many samples (from
+/// the first), as the Rerun recorder's 3D view: at the standard 10 kHz recording rate that is
+/// 1 kHz, ample for motions of a few hundred hertz, for about 9 % more file (standard
+/// scene, 1 s, without node displacements; about 24 % more with them).
+pub const SCENE_DECIMATION: u64 = 10;
 
 /// Options of the MCAP recorder.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -96,6 +136,8 @@ pub struct McapRecorder {
     channels: Option<Channels>,
     /// Scratch buffer for one serialised message.
     message_buf: Vec<u8>,
+    /// What the Foxglove 3D channels draw; `None`: they are not written.
+    geometry: Option<SceneGeometry>,
 }
 
 /// One channel and the sequence number of its next message.
@@ -116,6 +158,8 @@ struct Channels {
     /// One per mount when node displacements are recorded, else empty.
     nodes: Vec<ChannelState>,
     rotor_names: Vec<String>,
+    /// The Foxglove 3D channels, with geometry only.
+    scene: Option<Scene3d>,
 }
 
 impl McapRecorder {
@@ -152,7 +196,17 @@ impl McapRecorder {
             complete: false,
             channels: None,
             message_buf: Vec::with_capacity(1024),
+            geometry: None,
         })
+    }
+
+    /// Also writes the Foxglove 3D channels `/tf` and `/scene` of `geometry` (module
+    /// documentation, *Foxglove 3D*), and a `geometry` metadata record. To be called before
+    /// [`Recorder::start`], which checks that `geometry` has the run's mounts, rotors and
+    /// receiver.
+    pub fn with_geometry(mut self, geometry: SceneGeometry) -> Self {
+        self.geometry = Some(geometry);
+        self
     }
 
     /// Whether the file is complete: finished, with every write done. A recording that is
@@ -367,6 +421,9 @@ impl McapRecorder {
             };
             self.write_message(channel, time_ns, &message)?;
         }
+        if let Some(scene) = channels.scene.as_mut() {
+            self.write_scene(scene, time_ns, sample)?;
+        }
         Ok(())
     }
 
@@ -481,6 +538,10 @@ impl McapRecorder {
                 )?);
             }
         }
+        let scene = match self.geometry.take() {
+            Some(geometry) => Some(self.start_scene(info, geometry)?),
+            None => None,
+        };
         self.channels = Some(Channels {
             engine,
             receiver,
@@ -488,6 +549,7 @@ impl McapRecorder {
             rotors,
             nodes,
             rotor_names: info.rotor_names.clone(),
+            scene,
         });
         Ok(())
     }
@@ -769,6 +831,1170 @@ fn nodes_schema() -> Value {
     )
 }
 
+// --- Foxglove 3D ---
+
+/// The frame every other frame is a child of.
+const WORLD_FRAME: &str = "world";
+
+/// Colours, RGBA in 0..1.
+const ENGINE_COLOR: Rgba = Rgba::new(0.78, 0.31, 0.24, 0.55);
+const RECEIVER_COLOR: Rgba = Rgba::new(0.43, 0.43, 0.51, 0.55);
+const CENTER_OF_MASS_COLOR: Rgba = Rgba::new(1.0, 1.0, 1.0, 1.0);
+const ATTACHMENT_COLOR: Rgba = Rgba::new(1.0, 0.78, 0.0, 1.0);
+const MOUNT_COLOR: Rgba = Rgba::new(0.85, 0.85, 0.85, 1.0);
+const ARROW_COLOR: Rgba = Rgba::new(0.0, 0.63, 1.0, 1.0);
+const TEXT_COLOR: Rgba = Rgba::new(1.0, 1.0, 1.0, 1.0);
+/// The chain nodes' colours, one per material in order of first appearance (cycled).
+const MATERIAL_COLORS: [Rgba; 6] = [
+    Rgba::new(0.20, 0.63, 0.17, 1.0),
+    Rgba::new(0.65, 0.81, 0.89, 1.0),
+    Rgba::new(0.89, 0.10, 0.11, 1.0),
+    Rgba::new(0.99, 0.75, 0.44, 1.0),
+    Rgba::new(0.42, 0.24, 0.60, 1.0),
+    Rgba::new(0.69, 0.35, 0.16, 1.0),
+];
+
+/// The state of the Foxglove 3D channels.
+#[derive(Debug)]
+struct Scene3d {
+    geometry: SceneGeometry,
+    tf: ChannelState,
+    scene: ChannelState,
+    /// Samples seen so far (the decimation counts them).
+    samples: u64,
+    /// The engine's and the receiver's positions at the first sample, m.
+    engine_p0_m: Option<[f64; 3]>,
+    receiver_p0_m: Option<[f64; 3]>,
+    /// Each mount's node displacements at the first sample that carried them, m.
+    nodes_u0_m: Option<Vec<Vec<f64>>>,
+    /// Each mount's node colours, by material.
+    node_colors: Vec<Vec<Rgba>>,
+    /// The messages, built once and updated in place.
+    transforms: FrameTransformsMessage,
+    update: SceneUpdateMessage,
+    /// Index in `update.entities` of the first mount's entity and of the rotor forces'.
+    first_mount_entity: usize,
+    rotor_entity: usize,
+}
+
+impl McapRecorder {
+    /// Checks `geometry` against the run, registers `/tf` and `/scene` and writes the
+    /// `geometry` metadata record.
+    fn start_scene(&mut self, info: &RunInfo, geometry: SceneGeometry) -> Result<Scene3d> {
+        let mount_names: Vec<&str> = geometry.mounts.iter().map(|m| m.name.as_str()).collect();
+        let rotor_names: Vec<&str> = geometry.rotors.iter().map(|r| r.name.as_str()).collect();
+        if mount_names != info.mount_names
+            || rotor_names != info.rotor_names
+            || geometry.receiver.is_some() != info.receiver_is_body
+        {
+            return Err(self.error(format!(
+                "the scene geometry (mounts {mount_names:?}, rotors {rotor_names:?}, {} receiver) \
+                 is not the run's (mounts {:?}, rotors {:?}, {} receiver)",
+                if geometry.receiver.is_some() {
+                    "a"
+                } else {
+                    "a fixed"
+                },
+                info.mount_names,
+                info.rotor_names,
+                if info.receiver_is_body {
+                    "a"
+                } else {
+                    "a fixed"
+                },
+            )));
+        }
+        let text = self.to_json(&geometry)?;
+        self.write_metadata("geometry", vec![("json", text)])?;
+        let scales = [
+            ("display_gain", geometry.display_gain.to_string()),
+            ("force_n_per_m", geometry.force_n_per_m.to_string()),
+        ];
+        let mut metadata = frame_metadata(&[]);
+        metadata.extend(scales.iter().map(|(k, v)| ((*k).to_owned(), v.clone())));
+        let tf = self.add_channel(
+            "foxglove.FrameTransforms",
+            &frame_transforms_schema(),
+            "/tf",
+            metadata.clone(),
+        )?;
+        let scene = self.add_channel(
+            "foxglove.SceneUpdate",
+            &scene_update_schema(),
+            "/scene",
+            metadata,
+        )?;
+        Ok(Scene3d::new(geometry, tf, scene))
+    }
+
+    /// Writes `/tf` and `/scene` for `sample`, at every [`SCENE_DECIMATION`]-th sample.
+    fn write_scene(
+        &mut self,
+        scene: &mut Scene3d,
+        time_ns: u64,
+        sample: &Sample<'_>,
+    ) -> Result<()> {
+        let index = scene.samples;
+        scene.samples += 1;
+        let carries_nodes = !sample.node_displacements_m.is_empty();
+        if carries_nodes {
+            let expected: Vec<usize> = scene
+                .geometry
+                .mounts
+                .iter()
+                .map(|m| m.node_fractions.len())
+                .collect();
+            let got: Vec<usize> = sample.node_displacements_m.iter().map(Vec::len).collect();
+            if got != expected {
+                return Err(self.error(format!(
+                    "sample at t = {} s has node displacements of {got:?} nodes per mount, \
+                     the scene geometry has {expected:?}",
+                    sample.time_s
+                )));
+            }
+        }
+        let engine_p0_m = *scene.engine_p0_m.get_or_insert(sample.engine.position_m);
+        let receiver_p0_m = sample
+            .receiver
+            .map(|r| *scene.receiver_p0_m.get_or_insert(r.position_m));
+        if carries_nodes && scene.nodes_u0_m.is_none() {
+            scene.nodes_u0_m = Some(sample.node_displacements_m.to_vec());
+        }
+        if !index.is_multiple_of(SCENE_DECIMATION) {
+            return Ok(());
+        }
+        let timestamp = Time::of_ns(time_ns);
+        let gain = scene.geometry.display_gain;
+
+        let engine = DisplayedPose::of(
+            &sample.engine,
+            scene.geometry.engine.origin_m,
+            engine_p0_m,
+            gain,
+        );
+        let receiver = match (&scene.geometry.receiver, &sample.receiver, receiver_p0_m) {
+            (Some(geometry), Some(body), Some(p0)) => {
+                Some(DisplayedPose::of(body, geometry.origin_m, p0, gain))
+            }
+            _ => None,
+        };
+        for (transform, pose) in scene
+            .transforms
+            .transforms
+            .iter_mut()
+            .zip(std::iter::once(&engine).chain(receiver.as_ref()))
+        {
+            transform.timestamp = timestamp;
+            transform.translation = Vec3::from(pose.translation_m);
+            transform.rotation = Quat::from(pose.quaternion_xyzw);
+        }
+
+        for entity in &mut scene.update.entities {
+            entity.timestamp = timestamp;
+        }
+        let nodes = match (&scene.nodes_u0_m, carries_nodes) {
+            (Some(u0), true) => Some((sample.node_displacements_m, u0.as_slice())),
+            _ => None,
+        };
+        for (k, mount) in scene.geometry.mounts.iter().enumerate() {
+            let top = engine.apply(mount.engine_point_m);
+            let bottom = match &receiver {
+                Some(pose) => pose.apply(mount.receiver_point_m),
+                None => mount.receiver_point_m,
+            };
+            let line = &mut scene.update.entities[scene.first_mount_entity + k].lines[0];
+            line.points.clear();
+            line.colors.clear();
+            line.points.push(Vec3::from(top));
+            if let Some((u, u0)) = nodes.filter(|(u, _)| !u[k].is_empty()) {
+                let (u, u0) = (&u[k], &u0[k]);
+                let last = u.len().saturating_sub(1);
+                let end_top = u[0] - u0[0];
+                let end_bottom = u[last] - u0[last];
+                line.colors.push(MOUNT_COLOR);
+                for (n, &s) in mount.node_fractions.iter().enumerate() {
+                    // The node's own deformation: its displacement less the line between
+                    // the ends' (which the bodies' displayed poses already show).
+                    let own = (u[n] - u0[n]) - ((1.0 - s) * end_top + s * end_bottom);
+                    line.points.push(Vec3::from(std::array::from_fn(|i| {
+                        top[i] + s * (bottom[i] - top[i]) + gain * own * mount.direction[i]
+                    })));
+                    let color = scene.node_colors[k].get(n).copied();
+                    line.colors.push(color.unwrap_or(MOUNT_COLOR));
+                }
+                line.colors.push(MOUNT_COLOR);
+            }
+            line.points.push(Vec3::from(bottom));
+        }
+
+        let engine_size_m = scene.geometry.engine_size_m();
+        let arrows = &mut scene.update.entities[scene.rotor_entity].arrows;
+        for ((arrow, rotor), force_n) in arrows
+            .iter_mut()
+            .zip(&scene.geometry.rotors)
+            .zip(sample.rotor_forces_n)
+        {
+            *arrow = Arrow::of_force(
+                rotor.point_m,
+                engine
+                    .rotation
+                    .inverse_transform_vector(&Vector3::from(*force_n)),
+                scene.geometry.force_n_per_m,
+                engine_size_m,
+            );
+        }
+
+        let (tf, update) = (&scene.transforms, &scene.update);
+        self.write_message(&mut scene.tf, time_ns, tf)?;
+        self.write_message(&mut scene.scene, time_ns, update)
+    }
+}
+
+impl Scene3d {
+    /// The scene's static parts, and room for its moving ones.
+    fn new(geometry: SceneGeometry, tf: ChannelState, scene: ChannelState) -> Self {
+        let zero = Time::default();
+        let size_m = geometry.engine_size_m();
+        let transform = |child: &str| FrameTransform {
+            timestamp: zero,
+            parent_frame_id: WORLD_FRAME.to_owned(),
+            child_frame_id: child.to_owned(),
+            translation: Vec3::default(),
+            rotation: Quat::IDENTITY,
+        };
+        let mut transforms = vec![transform(&geometry.engine.name)];
+        if let Some(receiver) = &geometry.receiver {
+            transforms.push(transform(&receiver.name));
+        }
+
+        let scales = format!(
+            "motion x{}, force arrows {} N/m",
+            geometry.display_gain, geometry.force_n_per_m
+        );
+        let mut entities = vec![body_entity(
+            &geometry.engine,
+            ENGINE_COLOR,
+            size_m,
+            &scales,
+            true,
+        )];
+        if let Some(receiver) = &geometry.receiver {
+            entities.push(body_entity(
+                receiver,
+                RECEIVER_COLOR,
+                size_m,
+                &scales,
+                false,
+            ));
+        } else {
+            let mut ground = SceneEntity::new(WORLD_FRAME, "ground");
+            ground.spheres = geometry
+                .mounts
+                .iter()
+                .map(|m| Sphere::at(m.receiver_point_m, 0.04 * size_m, ATTACHMENT_COLOR))
+                .collect();
+            entities.push(ground);
+        }
+
+        let mut materials: Vec<&str> = Vec::new();
+        let mut node_colors = Vec::with_capacity(geometry.mounts.len());
+        let first_mount_entity = entities.len();
+        for mount in &geometry.mounts {
+            let colors = mount
+                .node_materials
+                .iter()
+                .map(|name| {
+                    let index = match materials.iter().position(|m| m == name) {
+                        Some(i) => i,
+                        None => {
+                            materials.push(name);
+                            materials.len() - 1
+                        }
+                    };
+                    MATERIAL_COLORS[index % MATERIAL_COLORS.len()]
+                })
+                .collect();
+            node_colors.push(colors);
+            let mut entity = SceneEntity::new(WORLD_FRAME, &format!("mount/{}", mount.name));
+            entity.frame_locked = false;
+            entity.metadata = vec![
+                KeyValue::new("mount", &mount.name),
+                KeyValue::new("length_m", &mount.length_m.to_string()),
+            ];
+            entity.lines = vec![Line {
+                line_type: LINE_STRIP,
+                pose: Pose::IDENTITY,
+                thickness: 0.01 * size_m,
+                scale_invariant: false,
+                points: Vec::with_capacity(mount.node_fractions.len() + 2),
+                color: MOUNT_COLOR,
+                colors: Vec::with_capacity(mount.node_fractions.len() + 2),
+                indices: Empty,
+            }];
+            entities.push(entity);
+        }
+        // Which colour is which material, on every mount's entity.
+        let legend: Vec<KeyValue> = materials
+            .iter()
+            .enumerate()
+            .map(|(i, name)| {
+                let c = MATERIAL_COLORS[i % MATERIAL_COLORS.len()];
+                KeyValue::new(
+                    &format!("material {name}"),
+                    &format!("rgb({}, {}, {})", c.r, c.g, c.b),
+                )
+            })
+            .collect();
+        for entity in &mut entities[first_mount_entity..] {
+            entity.metadata.extend(legend.iter().cloned());
+        }
+
+        let rotor_entity = entities.len();
+        let mut rotors = SceneEntity::new(&geometry.engine.name, "rotor_forces");
+        rotors.metadata = std::iter::once(KeyValue::new(
+            "force_n_per_m",
+            &geometry.force_n_per_m.to_string(),
+        ))
+        .chain(
+            geometry
+                .rotors
+                .iter()
+                .enumerate()
+                .map(|(i, r)| KeyValue::new(&format!("arrow {i}"), &r.name)),
+        )
+        .collect();
+        rotors.arrows = geometry
+            .rotors
+            .iter()
+            .map(|r| Arrow::of_force(r.point_m, Vector3::zeros(), 1.0, size_m))
+            .collect();
+        entities.push(rotors);
+
+        Scene3d {
+            geometry,
+            tf,
+            scene,
+            samples: 0,
+            engine_p0_m: None,
+            receiver_p0_m: None,
+            nodes_u0_m: None,
+            node_colors,
+            transforms: FrameTransformsMessage { transforms },
+            update: SceneUpdateMessage {
+                deletions: Empty,
+                entities,
+            },
+            first_mount_entity,
+            rotor_entity,
+        }
+    }
+}
+
+/// A body's entity, in its own frame: its box about the centre of mass, the centre of mass
+/// and the attachment points as spheres, and labels (`scales` on the body's; the points'
+/// names with `name_points`, once per mount is enough).
+fn body_entity(
+    body: &BodyGeometry,
+    color: Rgba,
+    engine_size_m: f64,
+    scales: &str,
+    name_points: bool,
+) -> SceneEntity {
+    let mut entity = SceneEntity::new(&body.name, &body.name);
+    let [hx, hy, hz] = body.half_sizes_m;
+    let com = body.center_of_mass_m;
+    entity.metadata = vec![KeyValue::new("body", &body.name)];
+    entity.cubes = vec![Cube {
+        pose: Pose::at(com),
+        size: Vec3::from(body.half_sizes_m.map(|h| 2.0 * h)),
+        color,
+    }];
+    entity.spheres = std::iter::once(Sphere::at(com, 0.05 * engine_size_m, CENTER_OF_MASS_COLOR))
+        .chain(
+            body.points_m
+                .iter()
+                .map(|(_, p)| Sphere::at(*p, 0.04 * engine_size_m, ATTACHMENT_COLOR)),
+        )
+        .collect();
+    let label_offset_m = 0.08 * engine_size_m;
+    entity.texts = std::iter::once(Text::at(
+        [com[0], com[1], com[2] + hz.max(hx.min(hy)) + label_offset_m],
+        format!("{} ({scales})", body.name),
+    ))
+    .chain(
+        body.points_m
+            .iter()
+            .filter(|_| name_points)
+            .map(|(name, p)| {
+                // Beside the point, away from the box's centre.
+                let side = if p[2] >= com[2] { 1.0 } else { -1.0 };
+                Text::at([p[0], p[1], p[2] + side * label_offset_m], name.clone())
+            }),
+    )
+    .collect();
+    entity
+}
+
+/// A body's pose as displayed: `o + g (p - p0)` and its orientation.
+struct DisplayedPose {
+    translation_m: [f64; 3],
+    /// The orientation as recorded, for `/tf` (the identity for a zero quaternion).
+    quaternion_xyzw: [f64; 4],
+    /// The same, normalised, to move points.
+    rotation: UnitQuaternion<f64>,
+}
+
+impl DisplayedPose {
+    fn of(body: &BodySample, origin_m: [f64; 3], p0_m: [f64; 3], gain: f64) -> Self {
+        let [x, y, z, w] = body.orientation_xyzw;
+        let q = Quaternion::new(w, x, y, z);
+        let norm = q.norm();
+        let (quaternion_xyzw, rotation) = if norm.is_finite() && norm > 1e-12 {
+            (body.orientation_xyzw, UnitQuaternion::from_quaternion(q))
+        } else {
+            ([0.0, 0.0, 0.0, 1.0], UnitQuaternion::identity())
+        };
+        DisplayedPose {
+            translation_m: std::array::from_fn(|i| {
+                origin_m[i] + gain * (body.position_m[i] - p0_m[i])
+            }),
+            quaternion_xyzw,
+            rotation,
+        }
+    }
+
+    /// The world point of `local_m`, a point in the body's frame.
+    fn apply(&self, local_m: [f64; 3]) -> [f64; 3] {
+        let r = self.rotation.transform_vector(&Vector3::from(local_m));
+        std::array::from_fn(|i| self.translation_m[i] + r[i])
+    }
+}
+
+// --- Foxglove messages (field names and layout of the `foxglove.*` schemas) ---
+
+/// `foxglove.FrameTransforms`.
+#[derive(Debug, Serialize)]
+struct FrameTransformsMessage {
+    transforms: Vec<FrameTransform>,
+}
+
+/// `foxglove.FrameTransform`.
+#[derive(Debug, Serialize)]
+struct FrameTransform {
+    timestamp: Time,
+    parent_frame_id: String,
+    child_frame_id: String,
+    translation: Vec3,
+    rotation: Quat,
+}
+
+/// `foxglove.SceneUpdate`.
+#[derive(Debug, Serialize)]
+struct SceneUpdateMessage {
+    deletions: Empty,
+    entities: Vec<SceneEntity>,
+}
+
+/// `foxglove.SceneEntity`.
+#[derive(Debug, Serialize)]
+struct SceneEntity {
+    timestamp: Time,
+    frame_id: String,
+    id: String,
+    lifetime: Time,
+    frame_locked: bool,
+    metadata: Vec<KeyValue>,
+    arrows: Vec<Arrow>,
+    cubes: Vec<Cube>,
+    spheres: Vec<Sphere>,
+    cylinders: Empty,
+    lines: Vec<Line>,
+    triangles: Empty,
+    texts: Vec<Text>,
+    models: Empty,
+}
+
+impl SceneEntity {
+    /// An empty entity in `frame_id`, following it, that stays until replaced.
+    fn new(frame_id: &str, id: &str) -> Self {
+        SceneEntity {
+            timestamp: Time::default(),
+            frame_id: frame_id.to_owned(),
+            id: id.to_owned(),
+            lifetime: Time::default(),
+            frame_locked: true,
+            metadata: Vec::new(),
+            arrows: Vec::new(),
+            cubes: Vec::new(),
+            spheres: Vec::new(),
+            cylinders: Empty,
+            lines: Vec::new(),
+            triangles: Empty,
+            texts: Vec::new(),
+            models: Empty,
+        }
+    }
+}
+
+/// An array that is always empty (primitives mountsim does not draw).
+#[derive(Debug, Clone, Copy)]
+struct Empty;
+
+impl Serialize for Empty {
+    fn serialize<S: Serializer>(&self, serializer: S) -> std::result::Result<S::Ok, S::Error> {
+        serializer.serialize_seq(Some(0))?.end()
+    }
+}
+
+/// `time` and `duration`: whole seconds and nanoseconds.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+struct Time {
+    sec: u32,
+    nsec: u32,
+}
+
+impl Time {
+    fn of_ns(time_ns: u64) -> Self {
+        Time {
+            sec: u32::try_from(time_ns / 1_000_000_000).unwrap_or(u32::MAX),
+            nsec: (time_ns % 1_000_000_000) as u32,
+        }
+    }
+}
+
+/// `foxglove.Vector3` and `foxglove.Point3`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+struct Vec3 {
+    x: f64,
+    y: f64,
+    z: f64,
+}
+
+impl From<[f64; 3]> for Vec3 {
+    fn from([x, y, z]: [f64; 3]) -> Self {
+        Vec3 { x, y, z }
+    }
+}
+
+/// `foxglove.Quaternion`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+struct Quat {
+    x: f64,
+    y: f64,
+    z: f64,
+    w: f64,
+}
+
+impl Quat {
+    const IDENTITY: Quat = Quat {
+        x: 0.0,
+        y: 0.0,
+        z: 0.0,
+        w: 1.0,
+    };
+}
+
+impl From<[f64; 4]> for Quat {
+    fn from([x, y, z, w]: [f64; 4]) -> Self {
+        Quat { x, y, z, w }
+    }
+}
+
+impl From<UnitQuaternion<f64>> for Quat {
+    fn from(q: UnitQuaternion<f64>) -> Self {
+        Quat {
+            x: q.i,
+            y: q.j,
+            z: q.k,
+            w: q.w,
+        }
+    }
+}
+
+/// `foxglove.Color`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+struct Rgba {
+    r: f64,
+    g: f64,
+    b: f64,
+    a: f64,
+}
+
+impl Rgba {
+    const fn new(r: f64, g: f64, b: f64, a: f64) -> Self {
+        Rgba { r, g, b, a }
+    }
+}
+
+/// `foxglove.Pose`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+struct Pose {
+    position: Vec3,
+    orientation: Quat,
+}
+
+impl Pose {
+    const IDENTITY: Pose = Pose {
+        position: Vec3 {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+        },
+        orientation: Quat::IDENTITY,
+    };
+
+    fn at(position_m: [f64; 3]) -> Self {
+        Pose {
+            position: Vec3::from(position_m),
+            orientation: Quat::IDENTITY,
+        }
+    }
+}
+
+/// `foxglove.KeyValuePair`.
+#[derive(Debug, Clone, Serialize)]
+struct KeyValue {
+    key: String,
+    value: String,
+}
+
+impl KeyValue {
+    fn new(key: &str, value: &str) -> Self {
+        KeyValue {
+            key: key.to_owned(),
+            value: value.to_owned(),
+        }
+    }
+}
+
+/// `foxglove.ArrowPrimitive`.
+#[derive(Debug, Clone, Copy, Serialize)]
+struct Arrow {
+    pose: Pose,
+    shaft_length: f64,
+    shaft_diameter: f64,
+    head_length: f64,
+    head_diameter: f64,
+    color: Rgba,
+}
+
+impl Arrow {
+    /// The arrow of `force_n` (in the arrow's frame) from `point_m`: `|F| / n_per_m` long,
+    /// along the force (Foxglove's arrow points along its pose's x axis), as thick as suits
+    /// an engine of `engine_size_m`.
+    fn of_force(
+        point_m: [f64; 3],
+        force_n: Vector3<f64>,
+        n_per_m: f64,
+        engine_size_m: f64,
+    ) -> Self {
+        let length_m = force_n.norm() / n_per_m;
+        let orientation = if length_m > 0.0 {
+            UnitQuaternion::rotation_between(&Vector3::x(), &force_n).unwrap_or_else(|| {
+                // Exactly against x: any half turn about an axis normal to x.
+                UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI)
+            })
+        } else {
+            UnitQuaternion::identity()
+        };
+        let head_length = (0.25 * length_m).min(0.06 * engine_size_m);
+        Arrow {
+            pose: Pose {
+                position: Vec3::from(point_m),
+                orientation: Quat::from(orientation),
+            },
+            shaft_length: length_m - head_length,
+            shaft_diameter: 0.015 * engine_size_m,
+            head_length,
+            head_diameter: 0.04 * engine_size_m,
+            color: ARROW_COLOR,
+        }
+    }
+}
+
+/// `foxglove.CubePrimitive`.
+#[derive(Debug, Clone, Copy, Serialize)]
+struct Cube {
+    pose: Pose,
+    size: Vec3,
+    color: Rgba,
+}
+
+/// `foxglove.SpherePrimitive`.
+#[derive(Debug, Clone, Copy, Serialize)]
+struct Sphere {
+    pose: Pose,
+    size: Vec3,
+    color: Rgba,
+}
+
+impl Sphere {
+    fn at(center_m: [f64; 3], diameter_m: f64, color: Rgba) -> Self {
+        Sphere {
+            pose: Pose::at(center_m),
+            size: Vec3::from([diameter_m; 3]),
+            color,
+        }
+    }
+}
+
+/// `foxglove.LineType` `LINE_STRIP`: connected segments 0-1, 1-2, ...
+const LINE_STRIP: u8 = 0;
+
+/// `foxglove.LinePrimitive`.
+#[derive(Debug, Clone, Serialize)]
+struct Line {
+    #[serde(rename = "type")]
+    line_type: u8,
+    pose: Pose,
+    thickness: f64,
+    scale_invariant: bool,
+    points: Vec<Vec3>,
+    color: Rgba,
+    colors: Vec<Rgba>,
+    indices: Empty,
+}
+
+/// `foxglove.TextPrimitive`.
+#[derive(Debug, Clone, Serialize)]
+struct Text {
+    pose: Pose,
+    billboard: bool,
+    font_size: f64,
+    scale_invariant: bool,
+    color: Rgba,
+    text: String,
+}
+
+impl Text {
+    /// A label at `position_m` that faces the camera, 14 px high.
+    fn at(position_m: [f64; 3], text: String) -> Self {
+        Text {
+            pose: Pose::at(position_m),
+            billboard: true,
+            font_size: 14.0,
+            scale_invariant: true,
+            color: TEXT_COLOR,
+            text,
+        }
+    }
+}
+
+// --- Foxglove schemas ---
+
+/// A nested object schema whose properties are all required.
+fn record_schema(title: &str, description: &str, properties: &[(&str, Value)]) -> Value {
+    let required: Vec<&str> = properties.iter().map(|(name, _)| *name).collect();
+    let properties: serde_json::Map<String, Value> = properties
+        .iter()
+        .map(|(name, schema)| ((*name).to_owned(), schema.clone()))
+        .collect();
+    json!({
+        "title": title,
+        "description": description,
+        "type": "object",
+        "properties": properties,
+        "required": required,
+    })
+}
+
+/// A property of `type_name` (`string`, `boolean`, ...).
+fn typed(type_name: &str, description: &str) -> Value {
+    json!({ "type": type_name, "description": description })
+}
+
+/// An array property of `items`.
+fn array_of(items: Value, description: &str) -> Value {
+    json!({ "type": "array", "items": items, "description": description })
+}
+
+/// `time` and `duration` (`signed`: seconds may be negative).
+fn time_schema(title: &str, signed: bool, description: &str) -> Value {
+    let mut sec = json!({ "type": "integer", "description": "whole seconds" });
+    if !signed {
+        sec["minimum"] = json!(0);
+    }
+    let mut schema = record_schema(
+        title,
+        description,
+        &[
+            ("sec", sec),
+            (
+                "nsec",
+                json!({
+                    "type": "integer",
+                    "minimum": 0,
+                    "maximum": 999_999_999,
+                    "description": "nanoseconds past the whole seconds",
+                }),
+            ),
+        ],
+    );
+    // Foxglove's own schemas do not require the parts of a time.
+    if let Some(object) = schema.as_object_mut() {
+        object.remove("required");
+    }
+    schema
+}
+
+/// `foxglove.Vector3` (or `foxglove.Point3`, `title`).
+fn vector3_schema(title: &str, description: &str) -> Value {
+    record_schema(
+        title,
+        description,
+        &[
+            ("x", number("x coordinate")),
+            ("y", number("y coordinate")),
+            ("z", number("z coordinate")),
+        ],
+    )
+}
+
+fn quaternion_schema(description: &str) -> Value {
+    record_schema(
+        "foxglove.Quaternion",
+        description,
+        &[
+            ("x", number("x value")),
+            ("y", number("y value")),
+            ("z", number("z value")),
+            ("w", number("w value")),
+        ],
+    )
+}
+
+fn color_schema(description: &str) -> Value {
+    record_schema(
+        "foxglove.Color",
+        description,
+        &[
+            ("r", number("red value between 0 and 1")),
+            ("g", number("green value between 0 and 1")),
+            ("b", number("blue value between 0 and 1")),
+            ("a", number("alpha value between 0 and 1")),
+        ],
+    )
+}
+
+fn pose_schema(description: &str) -> Value {
+    record_schema(
+        "foxglove.Pose",
+        description,
+        &[
+            (
+                "position",
+                vector3_schema("foxglove.Vector3", "position in 3D space, m"),
+            ),
+            ("orientation", quaternion_schema("orientation in 3D space")),
+        ],
+    )
+}
+
+/// `foxglove.FrameTransform`.
+fn frame_transform_schema() -> Value {
+    record_schema(
+        "foxglove.FrameTransform",
+        "the position and orientation of a child frame in its parent frame",
+        &[
+            (
+                "timestamp",
+                time_schema("time", false, "timestamp of the transform"),
+            ),
+            (
+                "parent_frame_id",
+                typed("string", "name of the parent frame"),
+            ),
+            ("child_frame_id", typed("string", "name of the child frame")),
+            (
+                "translation",
+                vector3_schema(
+                    "foxglove.Vector3",
+                    "position of the child frame's origin in the parent frame, m",
+                ),
+            ),
+            (
+                "rotation",
+                quaternion_schema("orientation of the child frame in the parent frame"),
+            ),
+        ],
+    )
+}
+
+/// `foxglove.FrameTransforms`.
+fn frame_transforms_schema() -> Value {
+    object_schema(
+        "foxglove.FrameTransforms",
+        "transforms between reference frames (mountsim: the engine and receiver frames in \
+         world, their displacements times the display gain)",
+        &[(
+            "transforms",
+            array_of(frame_transform_schema(), "array of transforms"),
+        )],
+    )
+}
+
+/// The pose, size and colour of a cube or sphere (`foxglove.CubePrimitive`, ...).
+fn solid_schema(title: &str, description: &str, size: &str) -> Value {
+    record_schema(
+        title,
+        description,
+        &[
+            (
+                "pose",
+                pose_schema("position of the centre and orientation"),
+            ),
+            ("size", vector3_schema("foxglove.Vector3", size)),
+            ("color", color_schema("colour")),
+        ],
+    )
+}
+
+/// `foxglove.SceneEntity`.
+fn scene_entity_schema() -> Value {
+    let point = vector3_schema("foxglove.Point3", "a point in 3D space, m");
+    let index = json!({ "type": "integer", "minimum": 0, "description": "index into points" });
+    let arrow = record_schema(
+        "foxglove.ArrowPrimitive",
+        "an arrow",
+        &[
+            (
+                "pose",
+                pose_schema("position of the tail; the arrow points along the pose's x axis"),
+            ),
+            ("shaft_length", number("length of the shaft, m")),
+            ("shaft_diameter", number("diameter of the shaft, m")),
+            ("head_length", number("length of the head, m")),
+            ("head_diameter", number("diameter of the head, m")),
+            ("color", color_schema("colour of the arrow")),
+        ],
+    );
+    let cube = solid_schema(
+        "foxglove.CubePrimitive",
+        "a cube or rectangular prism",
+        "size along each axis, m",
+    );
+    let sphere = solid_schema(
+        "foxglove.SpherePrimitive",
+        "a sphere or ellipsoid",
+        "diameter along each axis, m",
+    );
+    let cylinder = record_schema(
+        "foxglove.CylinderPrimitive",
+        "a cylinder, cone or truncated cone",
+        &[
+            (
+                "pose",
+                pose_schema("position of the centre and orientation"),
+            ),
+            (
+                "size",
+                vector3_schema("foxglove.Vector3", "size of the bounding box, m"),
+            ),
+            ("bottom_scale", number("0-1, diameter of the bottom face")),
+            ("top_scale", number("0-1, diameter of the top face")),
+            ("color", color_schema("colour")),
+        ],
+    );
+    let line_type = json!({
+        "title": "foxglove.LineType",
+        "description": "how the points are joined",
+        "oneOf": [
+            { "title": "LINE_STRIP", "const": 0, "description": "0-1, 1-2, ..., (n-1)-n" },
+            { "title": "LINE_LOOP", "const": 1, "description": "0-1, 1-2, ..., (n-1)-n, n-0" },
+            { "title": "LINE_LIST", "const": 2, "description": "0-1, 2-3, 4-5, ..." },
+        ],
+    });
+    let line = record_schema(
+        "foxglove.LinePrimitive",
+        "points joined by lines",
+        &[
+            ("type", line_type),
+            ("pose", pose_schema("origin of the points")),
+            ("thickness", number("line thickness, m or px")),
+            (
+                "scale_invariant",
+                typed(
+                    "boolean",
+                    "whether the thickness is in screen pixels (true) or m",
+                ),
+            ),
+            ("points", array_of(point.clone(), "points along the line")),
+            (
+                "color",
+                color_schema("colour of the whole line, unless colors is not empty"),
+            ),
+            (
+                "colors",
+                array_of(
+                    color_schema("colour of one point"),
+                    "per-point colours, as many as points, or none",
+                ),
+            ),
+            (
+                "indices",
+                array_of(index.clone(), "indices into points and colors, or none"),
+            ),
+        ],
+    );
+    let triangles = record_schema(
+        "foxglove.TriangleListPrimitive",
+        "a set of triangles",
+        &[
+            ("pose", pose_schema("origin of the triangles")),
+            ("points", array_of(point, "vertices, three per triangle")),
+            (
+                "color",
+                color_schema("colour of the whole set, unless colors is not empty"),
+            ),
+            (
+                "colors",
+                array_of(color_schema("colour of one vertex"), "per-vertex colours"),
+            ),
+            ("indices", array_of(index, "indices into points and colors")),
+        ],
+    );
+    let text = record_schema(
+        "foxglove.TextPrimitive",
+        "a text label",
+        &[
+            (
+                "pose",
+                pose_schema("position of the centre of the text box"),
+            ),
+            (
+                "billboard",
+                typed("boolean", "whether the text always faces the camera"),
+            ),
+            ("font_size", number("font size, m or px")),
+            (
+                "scale_invariant",
+                typed(
+                    "boolean",
+                    "whether font_size is in screen pixels (true) or m",
+                ),
+            ),
+            ("color", color_schema("colour of the text")),
+            ("text", typed("string", "the text")),
+        ],
+    );
+    let model = record_schema(
+        "foxglove.ModelPrimitive",
+        "a 3D model file",
+        &[
+            ("pose", pose_schema("origin of the model")),
+            (
+                "scale",
+                vector3_schema("foxglove.Vector3", "scale along each axis"),
+            ),
+            ("color", color_schema("solid colour, with override_color")),
+            (
+                "override_color",
+                typed("boolean", "whether to draw the model in color"),
+            ),
+            ("url", typed("string", "URL of the model, or empty")),
+            ("media_type", typed("string", "media type of data")),
+            (
+                "data",
+                json!({
+                    "type": "string",
+                    "contentEncoding": "base64",
+                    "description": "the model file, base64, when url is empty",
+                }),
+            ),
+        ],
+    );
+    let key_value = record_schema(
+        "foxglove.KeyValuePair",
+        "a key and its value",
+        &[
+            ("key", typed("string", "key")),
+            ("value", typed("string", "value")),
+        ],
+    );
+    record_schema(
+        "foxglove.SceneEntity",
+        "a visual element of the 3D scene, made of primitives in one frame",
+        &[
+            (
+                "timestamp",
+                time_schema("time", false, "timestamp of the entity"),
+            ),
+            ("frame_id", typed("string", "frame of reference")),
+            (
+                "id",
+                typed(
+                    "string",
+                    "identifier; replaces any earlier entity with the same id",
+                ),
+            ),
+            (
+                "lifetime",
+                time_schema(
+                    "duration",
+                    true,
+                    "time after timestamp when the entity is removed; 0: until replaced",
+                ),
+            ),
+            (
+                "frame_locked",
+                typed(
+                    "boolean",
+                    "whether the entity follows its frame as it moves",
+                ),
+            ),
+            ("metadata", array_of(key_value, "metadata, unique keys")),
+            ("arrows", array_of(arrow, "arrow primitives")),
+            ("cubes", array_of(cube, "cube primitives")),
+            ("spheres", array_of(sphere, "sphere primitives")),
+            ("cylinders", array_of(cylinder, "cylinder primitives")),
+            ("lines", array_of(line, "line primitives")),
+            ("triangles", array_of(triangles, "triangle list primitives")),
+            ("texts", array_of(text, "text primitives")),
+            ("models", array_of(model, "model primitives")),
+        ],
+    )
+}
+
+/// `foxglove.SceneUpdate`.
+fn scene_update_schema() -> Value {
+    let deletion_type = json!({
+        "title": "foxglove.SceneEntityDeletionType",
+        "description": "which entities to delete",
+        "oneOf": [
+            { "title": "MATCHING_ID", "const": 0, "description": "the entity with id" },
+            { "title": "ALL", "const": 1, "description": "all entities" },
+        ],
+    });
+    let deletion = record_schema(
+        "foxglove.SceneEntityDeletion",
+        "removes entities published before",
+        &[
+            (
+                "timestamp",
+                time_schema(
+                    "time",
+                    false,
+                    "only matching entities before it are deleted",
+                ),
+            ),
+            ("type", deletion_type),
+            ("id", typed("string", "the id to match, for MATCHING_ID")),
+        ],
+    );
+    object_schema(
+        "foxglove.SceneUpdate",
+        "an update of the entities of a 3D scene (mountsim: the bodies, mounts and rotor \
+         forces; see the channel's display_gain and force_n_per_m)",
+        &[
+            ("deletions", array_of(deletion, "entities to delete")),
+            (
+                "entities",
+                array_of(scene_entity_schema(), "entities to add or replace"),
+            ),
+        ],
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -779,6 +2005,41 @@ mod tests {
         assert_eq!(time_ns(1e-4), 100_000);
         assert_eq!(time_ns(0.1 + 0.2), 300_000_000);
         assert_eq!(time_ns(-1.0), 0);
+    }
+
+    #[test]
+    fn foxglove_times_split_the_log_time() {
+        assert_eq!(Time::of_ns(0), Time { sec: 0, nsec: 0 });
+        assert_eq!(
+            Time::of_ns(12_345_678_901),
+            Time {
+                sec: 12,
+                nsec: 345_678_901
+            }
+        );
+    }
+
+    #[test]
+    fn foxglove_schemas_type_and_describe_every_property() {
+        fn walk(schema: &Value, at: &str) {
+            assert!(schema["description"].is_string(), "{at}");
+            assert!(
+                schema["type"].is_string() || schema["oneOf"].is_array(),
+                "{at}"
+            );
+            if let Some(properties) = schema["properties"].as_object() {
+                for (name, property) in properties {
+                    walk(property, &format!("{at}.{name}"));
+                }
+            }
+            if schema["items"].is_object() {
+                walk(&schema["items"], &format!("{at}[]"));
+            }
+        }
+        for schema in [frame_transforms_schema(), scene_update_schema()] {
+            assert_eq!(schema["$schema"], JSON_SCHEMA_DIALECT);
+            walk(&schema, schema["title"].as_str().unwrap_or_default());
+        }
     }
 
     #[test]
