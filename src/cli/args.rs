@@ -46,6 +46,19 @@ impl DampingArg {
             ),
         }
     }
+
+    /// [`DampingArg::describe`] for a mount, saying that its viscoelastic materials follow
+    /// their own law whatever the model.
+    pub fn describe_for(&self, mount: &crate::mount::Mount) -> String {
+        if mount.segments().any(|s| s.material.is_viscoelastic()) {
+            format!(
+                "{}; viscoelastic materials follow their own E*(omega) (E'(omega) without loss under none)",
+                self.describe()
+            )
+        } else {
+            self.describe()
+        }
+    }
 }
 
 /// `--end free | mass:KG`.

@@ -128,7 +128,7 @@ pub fn run(args: &BandsArgs) -> Result<()> {
     let report = BandsReport {
         mount: mount.name().to_string(),
         file: args.mount.display().to_string(),
-        damping: args.damping.describe(),
+        damping: args.damping.describe_for(&mount),
         cell_length_m: mount.cell().iter().map(|s| s.length_m).sum(),
         points,
         stop_bands: bands,
