@@ -5,7 +5,7 @@
 use std::path::Path;
 use std::process::Command;
 
-/// The issue asks for at least this many distinct broken files.
+/// The catalogue holds at least this many distinct broken files.
 const AT_LEAST: usize = 25;
 
 /// The command line for a bad input: its arguments, with `FILE` where the file goes.

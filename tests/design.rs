@@ -38,7 +38,7 @@ fn orders_of(objective: &Objective) -> Vec<f64> {
 /// in 5 s, transmits what the steady solve predicts over the metric window's speeds
 /// (2000 to 6000 rpm from t = 1 s): the run-up is slow enough to be quasi-steady, so the
 /// time-averaged square of a linear run-up is the rpm-average of the steady square. The
-/// issue asks for 3 %.
+/// tolerance is 3 %.
 #[test]
 fn the_designed_scene_in_the_time_domain_confirms_the_steady_prediction() {
     let scene = at_root("scenes/standard-designed-runup.json");
@@ -140,7 +140,7 @@ fn the_shipped_design_beats_both_baselines_within_its_constraints() {
     }
 }
 
-/// The resolution the issue asks for: on the Fig. 10 mount, whose lightly damped surge
+/// The resolution a design study needs: on the Fig. 10 mount, whose lightly damped surge
 /// modes (zeta about 0.013 at 132 Hz, a half-power half-width of about 50 rpm where order 2
 /// crosses them near 4000 rpm) are the narrowest peaks, the adaptive grid (a 100 rpm base
 /// here) agrees with a 0.25 rpm uniform grid (the reference: some 200 points per half-width)

@@ -364,7 +364,7 @@ fn run_up_matches_steady_solve_in_rpm_bands() {
     let m = run(&model);
     let linear = LinearModel::assemble(&model);
     let mut worst = 0.0f64;
-    // Bands from 2000 rpm, i.e. from t = 1 s, the start of the metric window (PHYSICS.md
+    // Bands from 2000 rpm, i.e. from t = 1 s, the start of the metric window (docs/physics.md,
     // section 5): before it the sudden start still rings in the lightly damped rigid-body
     // modes (measured: +3.3 % in 1500-2000 rpm), which no steady solve has.
     for band in 2..10 {

@@ -1,4 +1,4 @@
-//! Level 1 of the validation ladder (PHYSICS.md section 7): the continuum transfer matrix
+//! Level 1 of the validation ladder (docs/physics.md, section 7): the continuum transfer matrix
 //! against invariants and closed forms.
 
 use mountsim::prelude::*;
@@ -58,7 +58,7 @@ proptest! {
     }
 
     /// For two segments, tr T / 2 = cos(ka La) cos(kb Lb) - (Za/Zb + Zb/Za)/2 sin sin
-    /// (PHYSICS.md section 1), evaluated here from its own formula with num-complex.
+    /// (docs/physics.md, section 1), evaluated here from its own formula with num-complex.
     #[test]
     fn two_segment_trace_closed_form(a in arb_segment(), b in arb_segment(), f_hz in 1.0f64..50_000.0, eta in 0.0f64..0.2) {
         let a = Segment { material: Material { loss_factor: eta, ..a.material }, ..a };

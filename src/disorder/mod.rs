@@ -17,7 +17,7 @@
 //! L' = L (1 + d_L),   D' = D (1 + d_D),   E' = E (1 + d_E)
 //! ```
 //!
-//! so `k L = omega L' sqrt(rho / E'*)` and `Z = E'* A' k` change with them (PHYSICS.md
+//! so `k L = omega L' sqrt(rho / E'*)` and `Z = E'* A' k` change with them (docs/physics.md,
 //! section 1). Densities, loss factors and the mount's end segments are not perturbed. Sample
 //! `i` draws from ChaCha8 keyed by the seed on stream `i`: runs reproduce, and sample `i` is
 //! the same whatever the number of samples or threads.
@@ -26,7 +26,7 @@
 //!
 //! Sample `i` of an `N`-cell mount has `T = T_receiver_end C_N ... C_1 T_engine_end`, `C_k`
 //! its `k`-th (perturbed) cell's matrix, and the acceleration transmissibility with the far
-//! end free, `TR = |a_N / a_0| = 1 / |T22|` (PHYSICS.md section 2). Per frequency the
+//! end free, `TR = |a_N / a_0| = 1 / |T22|` (docs/physics.md, section 2). Per frequency the
 //! ensemble reports the mean of `20 log10 TR`, `20 log10` of the mean of `TR`, and the 5th,
 //! 50th and 95th percentiles, beside the periodic mount's `TR` ([`ensemble`]).
 //!

@@ -280,7 +280,7 @@ impl Realisation {
     }
 
     /// The acceleration transmissibility `a_N / a_0 = 1 / T22` with the receiver end free
-    /// (PHYSICS.md section 2), through [`crate::tmm::transmissibility`].
+    /// (docs/physics.md, section 2), through [`crate::tmm::transmissibility`].
     pub fn transmissibility(&self, omega_rad_s: f64, damping: Damping) -> C64 {
         crate::tmm::transmissibility(
             &self.transfer_matrix(omega_rad_s, damping),

@@ -1,6 +1,6 @@
 //! The linearised model about the unloaded reference: mass, damping and stiffness matrices,
 //! the static equilibrium under gravity, the steady-state response to the rotors, the
-//! natural modes, and the stable time steps (PHYSICS.md sections 4 and 7).
+//! natural modes, and the stable time steps (docs/physics.md, sections 4 and 7).
 //!
 //! # Degrees of freedom
 //!

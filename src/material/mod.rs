@@ -4,8 +4,8 @@
 //!
 //! - **hysteretic / viscous** (no relaxation law, today's model and the default of every
 //!   built-in material): in the frequency domain a constant loss factor,
-//!   `E* = E (1 + i eta)` (PHYSICS.md section 1); in the time domain a dashpot
-//!   `c = eta k / omega_ref` beside every lumped spring (PHYSICS.md section 3);
+//!   `E* = E (1 + i eta)` (docs/physics.md, section 1); in the time domain a dashpot
+//!   `c = eta k / omega_ref` beside every lumped spring (docs/physics.md, section 3);
 //! - **viscoelastic**: a generalised Maxwell (Prony) series, the same in every command,
 //!
 //!   ```text
@@ -18,7 +18,7 @@
 //!   and [`Material::loss_factor`] is only the nominal loss factor the law was made for.
 //!
 //! The built-in table holds the paper's Table 2 (aluminium, steel, the Mearthane Durethane
-//! rubber) with the default loss factors that PHYSICS.md fixes, since the paper gives none:
+//! rubber) with the default loss factors that docs/physics.md states, since the paper gives none:
 //! 0.001 for the metals, 0.1 for the rubber. The built-in materials are hysteretic.
 //! [`Material::rubber_viscoelastic`] is the documented viscoelastic rubber: the paper's
 //! 2.45 MPa is read as the *storage modulus at 141.4 Hz*, the logarithmic centre of the band

@@ -1,5 +1,5 @@
 //! The excitation: unbalanced rotors driven by the crank, and the crank speed profile
-//! (PHYSICS.md section 4).
+//! (docs/physics.md, section 4).
 //!
 //! A rotor of order `n` and phase `phi` turns at the angle `psi = n theta + phi`, with
 //! `psi' = n omega` and `psi'' = n omega'`. Its force on the engine is the bearing reaction

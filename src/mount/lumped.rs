@@ -1,4 +1,4 @@
-//! The lumped mass-spring chain of a mount (PHYSICS.md section 3).
+//! The lumped mass-spring chain of a mount (docs/physics.md, section 3).
 //!
 //! # Derivation
 //!

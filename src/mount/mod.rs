@@ -3,7 +3,7 @@
 //!
 //! The segments run along the mount's axis from the engine side (left, station 0, the driven
 //! end of a transmissibility) to the receiver side (right, station N). The overall transfer
-//! matrix is `T = T_receiver_end T_cell^N T_engine_end` (PHYSICS.md section 2).
+//! matrix is `T = T_receiver_end T_cell^N T_engine_end` (docs/physics.md, section 2).
 
 mod lumped;
 

@@ -3,7 +3,7 @@
 //!
 //! # Why this design
 //!
-//! Measurements on the standard scene (the issue that introduced this module) compared three
+//! Measurements on the standard scene, when this module was written, compared three
 //! designs: every chain node a rapier body (exact but unstable above dt ~9e-5, ~14 us per
 //! step); rapier's implicit springs (they lose 2-20 % amplitude at 300-1000 Hz: numerical
 //! damping that would fake isolation); and this one, rapier for the two rigid bodies with

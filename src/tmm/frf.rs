@@ -1,4 +1,4 @@
-//! The transmissibility of a finite mount from its overall transfer matrix (PHYSICS.md
+//! The transmissibility of a finite mount from its overall transfer matrix (docs/physics.md,
 //! section 2).
 //!
 //! With `Y_N = T Y_0` and `det T = 1`:

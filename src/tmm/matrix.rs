@@ -16,11 +16,11 @@ pub type TransferMatrix = Matrix2<C64>;
 pub enum Damping {
     /// No damping: `E* = E`.
     None,
-    /// A constant loss factor: `E* = E (1 + i eta)` (the continuum model of PHYSICS.md
+    /// A constant loss factor: `E* = E (1 + i eta)` (the continuum model of docs/physics.md
     /// section 1).
     Hysteretic,
     /// The viscous model the time domain integrates: a dashpot `c = eta k / omega_ref` beside
-    /// every spring, i.e. `E* = E (1 + i eta omega / omega_ref)` (PHYSICS.md section 3).
+    /// every spring, i.e. `E* = E (1 + i eta omega / omega_ref)` (docs/physics.md, section 3).
     Viscous {
         /// The reference frequency at which the viscous model equals the loss factor, rad/s.
         reference_omega_rad_s: f64,

@@ -1,7 +1,7 @@
 //! Transfer matrices of rod segments, lumped elements and periodic cells; the propagation
 //! constant; stop bands; the transmissibility of a finite mount.
 //!
-//! # Convention (PHYSICS.md section 1)
+//! # Convention (docs/physics.md, section 1)
 //!
 //! The state at a station is `Y = (u, F)`: the axial displacement `u` (m) and the axial force
 //! `F` (N), positive in compression, acting rightwards on whatever lies to the right of the
