@@ -627,11 +627,17 @@ fn sigterm_and_sigint_during_a_run_keep_a_complete_recording_marked_interrupted(
         assert_eq!(entries(dir.path()), vec!["x.mcap".to_string()], "{err}");
         let file = McapFile::read(&mcap).expect("a valid file");
         assert_eq!(file.status(), "interrupted");
-        let counts: Vec<u64> = file.counts.values().copied().collect();
-        assert!(
-            counts.iter().all(|&c| c == counts[0] && c > 100),
-            "{counts:?}"
-        );
+        // Every sample on every channel; the Foxglove 3D channels at every 10th.
+        let samples = file.counts["/engine/state"];
+        assert!(samples > 100, "{:?}", file.counts);
+        for (topic, &count) in &file.counts {
+            assert_eq!(
+                count,
+                expected_count(topic, samples),
+                "{topic}: {:?}",
+                file.counts
+            );
+        }
     }
 }
 
@@ -794,7 +800,16 @@ fn long_run(duration_s: f64) {
     // 10 kHz recording: one message per channel per 0.1 ms.
     let expected = (duration_s * 10_000.0).round() as u64;
     for (topic, count) in &file.counts {
-        assert_eq!(*count, expected, "{topic}");
+        assert_eq!(*count, expected_count(topic, expected), "{topic}");
+    }
+}
+
+/// The messages a channel holds for `samples` recorded samples: all of them, but for the
+/// Foxglove 3D channels, which take every `SCENE_DECIMATION`-th from the first.
+fn expected_count(topic: &str, samples: u64) -> u64 {
+    match topic {
+        "/tf" | "/scene" => samples.div_ceil(mountsim::record::mcap::SCENE_DECIMATION),
+        _ => samples,
     }
 }
 
