@@ -26,13 +26,23 @@ fn simulation(c: &mut Criterion) {
             (*name, model)
         })
         .collect();
+    // Multi-rate: the viscoelastic scene with rapier stepping every 5e-5 s and each chain in
+    // 3 sub-steps of 1.67e-5 s (the largest body step that keeps every order within 0.5 % of
+    // the steady solve, tests/multi_rate.rs).
+    let mut multi_rate = models[1].1.clone();
+    multi_rate.time.dt_s = 5e-5;
+    multi_rate.time.chain_substeps = 3;
+    multi_rate.time.record_every = 2;
+    let mut timed = models.clone();
+    timed.push(("standard_periodic_ve_multirate", multi_rate));
     let mut group = c.benchmark_group("time_domain");
     group.sample_size(10);
+    // Per element: one simulated second is 50,000 elements of 2e-5 s in every case.
     group.throughput(Throughput::Elements(10_000));
-    for (name, model) in &models {
-        // 0.2 simulated seconds per iteration (10,000 steps of 2e-5 s), metrics from 0.1 s.
+    for (name, model) in &timed {
+        // 0.2 simulated seconds per iteration, metrics from 0.1 s.
         let short = model.with_duration(0.2, 0.1);
-        group.bench_function(format!("{name}_0.2s_10k_steps"), |b| {
+        group.bench_function(format!("{name}_0.2s"), |b| {
             b.iter(|| {
                 let mut metrics = MetricsRecorder::new(short.time.metrics_from_s, vec![]);
                 let mut recorders: Vec<&mut dyn Recorder> = vec![&mut metrics];

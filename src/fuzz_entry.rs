@@ -1,4 +1,8 @@
-//! Entry points for fuzzing and for replaying the fuzz corpus in ordinary tests.
+//! Entry points for fuzzing and for replaying the fuzz corpus in ordinary tests (built with
+//! the `fuzzing` feature only).
+//!
+//! This module sits above [`crate::cli`]: besides the files, it feeds arbitrary text to the
+//! command line's own parsers of free-text flags.
 //!
 //! Each entry point takes arbitrary bytes, returns nothing and must never panic: text that
 //! is not UTF-8, not JSON or not a valid mount or scene is simply rejected by the library's
@@ -32,8 +36,10 @@ pub const MAX_CELLS: usize = 50;
 /// Most segments of a mount with its cells expanded. Default 1000.
 pub const MAX_SEGMENTS: usize = 1000;
 
-/// Most nodes in the chain of a mount file. Default 400.
-pub const MAX_CHAIN_NODES: usize = 400;
+/// Most nodes in the chain of a fuzzed mount file. Default 400: a fuzzing budget (a chain
+/// this size takes about a millisecond to build and probe), far below the
+/// 4000 chain nodes a scene may hold (the model's `MAX_CHAIN_NODES`).
+pub const MAX_FUZZED_CHAIN_NODES: usize = 400;
 
 /// Most chain nodes over all mounts of a scene. Default 200 (the repository's scenes have
 /// at most 164): the static equilibrium factors a dense matrix of that order.
@@ -92,7 +98,7 @@ pub fn mount_file(bytes: &[u8]) {
         return;
     }
     let lumping = MountLumping::automatic(&mount, &LumpingRule::for_f_max(LUMPING_F_MAX_HZ));
-    if chain_nodes(&mount, &lumping) > MAX_CHAIN_NODES {
+    if lumping.chain_nodes(&mount) > MAX_FUZZED_CHAIN_NODES {
         return;
     }
     black_box((
@@ -279,22 +285,6 @@ fn small_enough(mount: &Mount) -> bool {
     mount.cells() <= MAX_CELLS && segments <= MAX_SEGMENTS
 }
 
-/// The number of nodes of the chain of `mount` under `lumping`, without building it
-/// (saturating: an absurd element count gives `usize::MAX`, not an overflow).
-fn chain_nodes(mount: &Mount, lumping: &MountLumping) -> usize {
-    let elements = |lumps: &[SegmentLumping]| {
-        lumps.iter().fold(0usize, |sum, l| match *l {
-            SegmentLumping::Rigid => sum,
-            SegmentLumping::Elements(n) => sum.saturating_add(n),
-        })
-    };
-    elements(&lumping.cell)
-        .saturating_mul(mount.cells())
-        .saturating_add(elements(&lumping.engine_end))
-        .saturating_add(elements(&lumping.receiver_end))
-        .saturating_add(1)
-}
-
 /// The stop bands of `cell` from [`BANDS_F_MIN_HZ`] up to [`BANDS_F_MAX_HZ`], or less if the
 /// cell's travel time would make the bracketing grid finer than [`BANDS_GRID_STEPS`].
 fn bands_over_narrow_range(cell: &impl PeriodicCell) {
@@ -386,5 +376,5 @@ fn screen_mount(spec: &MountPlacementSpec, scene_path: &Path) -> Screen {
     if lumping.check(&mount).is_err() {
         return Screen::Rejected;
     }
-    Screen::Nodes(chain_nodes(&mount, &lumping))
+    Screen::Nodes(lumping.chain_nodes(&mount))
 }

@@ -17,20 +17,27 @@
 //! - [`scene`]: the file formats (mount files, scene files), parsed into checked types;
 //! - [`model`]: the checked model of a scene (bodies, mounts, rotors, time settings);
 //! - [`linear`]: its matrices, static equilibrium, steady state and modes;
+//! - [`decoupling`]: the torque roll axis and the modes' kinetic energy distribution;
 //! - [`sim`]: the time loop (rapier for the bodies, own sub-steps for the chains);
-//! - [`record`]: the [`record::Recorder`] trait and the MCAP and Rerun recorders;
-//! - [`metrics`]: what a run reports (RMS, peaks, orders, bands);
+//! - [`record`]: the [`record::Recorder`] trait and its recorders (MCAP, Rerun, CSV/Parquet, WAV);
+//! - [`metrics`]: what a run reports (RMS, peaks, orders, IEC 61260-1 bands, order cuts,
+//!   Campbell maps);
+//! - [`export`]: exchange formats for other tools (UFF dataset 58);
 //! - [`study`]: comparisons and regression baselines;
 //! - [`design`]: design studies (spec, candidates, objectives, search, explanation);
 //! - [`plot`]: the figures;
+//! - [`progress`]: the progress a long workflow reports to its caller;
 //! - [`cli`]: the command line, one file per subcommand;
-//! - [`fuzz_entry`]: the entry points of the fuzz targets;
+//! - `fuzz_entry` (feature `fuzzing`): the entry points of the fuzz targets;
 //! - [`error`]: the error type, which names the file, the field and the reason.
 
 pub mod cli;
+pub mod decoupling;
 pub mod design;
 pub mod disorder;
 pub mod error;
+pub mod export;
+#[cfg(feature = "fuzzing")]
 pub mod fuzz_entry;
 pub mod linear;
 pub mod material;
@@ -38,6 +45,7 @@ pub mod metrics;
 pub mod model;
 pub mod mount;
 pub mod plot;
+pub mod progress;
 pub mod record;
 pub mod scene;
 pub mod sim;
@@ -48,10 +56,46 @@ pub use error::{Error, Result};
 
 use std::path::Path;
 
-/// Reads a scene file and converts it into the checked model, including the check that its
-/// time steps are stable for the explicit integrators (the message gives the largest stable
-/// value). Returns the model and the file's text as given.
-pub fn load_scene(path: &Path) -> Result<(model::Model, String)> {
+/// A scene read, converted and checked once: what every command that runs or linearises a
+/// scene starts from ([`load`]).
+#[derive(Debug, Clone)]
+pub struct CheckedScene {
+    /// The checked model.
+    pub model: model::Model,
+    /// Its linear model, about [`CheckedScene::equilibrium`] ([`linear::LinearModel::about`]).
+    pub linear: linear::LinearModel,
+    /// The static balance of the full nonlinear model under gravity
+    /// ([`linear::RestState::solve`]), where runs start.
+    pub equilibrium: linear::RestState,
+    /// The scene file's text as given.
+    pub text: String,
+}
+
+impl CheckedScene {
+    /// The same scene over a different duration and metric window start (both checked by the
+    /// caller to be positive and ordered); the linear model and equilibrium do not depend on
+    /// them.
+    pub fn with_duration(mut self, duration_s: f64, metrics_from_s: f64) -> CheckedScene {
+        self.model.time.duration_s = duration_s;
+        self.model.time.metrics_from_s = metrics_from_s;
+        self
+    }
+
+    /// The scene over its shortened test window if `test_duration` and it declares one.
+    pub fn with_test_window(self, test_duration: bool) -> CheckedScene {
+        match (test_duration, self.model.time.test_window_s) {
+            (true, Some((d, from))) => self.with_duration(d, from),
+            _ => self,
+        }
+    }
+}
+
+/// Reads a scene file, converts it into the checked model, assembles its linear model and
+/// solves its static equilibrium, with the checks that it has one and that its time steps are
+/// stable for the explicit integrators (the message gives the largest stable value). The
+/// equilibrium is the static balance of the full nonlinear model, found by Newton's method
+/// from the linear one, and the linear model returned is assembled about it.
+pub fn load(path: &Path) -> Result<CheckedScene> {
     let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
         path: path.to_path_buf(),
         source,
@@ -87,7 +131,20 @@ pub fn load_scene(path: &Path) -> Result<(model::Model, String)> {
             ),
         ));
     }
-    Ok((model, text))
+    let (equilibrium, linear) = linear::RestState::solve(&model, &linear)
+        .map_err(|e| Error::field(path, "mounts", e.to_string()))?;
+    Ok(CheckedScene {
+        model,
+        linear,
+        equilibrium,
+        text,
+    })
+}
+
+/// The model and text of [`load`], for callers that need neither the linear model nor the
+/// equilibrium.
+pub fn load_scene(path: &Path) -> Result<(model::Model, String)> {
+    load(path).map(|s| (s.model, s.text))
 }
 
 /// A step limit to five significant digits, rounded down so that the value quoted is itself
@@ -125,9 +182,9 @@ fn free_motion_error(path: &Path, linear: &linear::LinearModel) -> Error {
             "the engine and receiver have no static equilibrium",
         );
     };
-    let weight = |i: usize| shape[i] * shape[i] * linear.mass[(i, i)];
-    let dominant = (0..linear.dofs.bodies())
-        .max_by(|&a, &b| weight(a).total_cmp(&weight(b)))
+    let shares = decoupling::kinetic_energy_shares(linear, shape).bodies();
+    let dominant = (0..shares.len())
+        .max_by(|&a, &b| shares[a].total_cmp(&shares[b]))
         .unwrap_or(0);
     let motion = MOTIONS[dominant % 6];
     if dominant >= 6 {

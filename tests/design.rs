@@ -379,3 +379,61 @@ fn impossible_constraints_name_the_binding_one() {
         "{stderr}"
     );
 }
+
+/// A spec may define its own (viscoelastic) rubber: the study runs in the library, without
+/// the binary, and its winner's mount file carries the definition, so that it reloads with
+/// the same law. The winner's static stiffness is the series sum of its segments at the
+/// relaxed modulus, `1 / sum L / (E_inf A)`, within the spec's 5 % of the target (the
+/// viscoelastic plain mount's, computed the same way).
+#[test]
+fn a_spec_with_its_own_viscoelastic_rubber_designs_with_it() {
+    use mountsim::design::{evaluate_starts, Shard, Study};
+    let mut problem = read_design_spec(&at_root("scenes/design-standard-ve.json")).expect("spec");
+    problem.search.samples = 24;
+    problem.spec.search.samples = 24;
+    problem.search.refine = 1;
+    let candidates = evaluate_starts(&problem, Shard::WHOLE, &|| {}).expect("starts");
+    let study = Study::conclude(&problem, &candidates, &mountsim::progress::Silent).expect("study");
+
+    let law = &study.best_mount.materials["rubber-ve"];
+    assert_eq!(law, &problem.spec.materials["rubber-ve"]);
+    let mount = study
+        .best_mount
+        .to_mount("best")
+        .expect("the winner reloads");
+    let static_stiffness = |m: &mountsim::mount::Mount| {
+        1.0 / m
+            .segments()
+            .map(|s| s.length_m / (s.material.youngs_modulus_pa * s.area_m2()))
+            .sum::<f64>()
+    };
+    let rubber = mount
+        .cell()
+        .iter()
+        .find(|s| s.material.name == "rubber-ve")
+        .expect("a rubber segment");
+    assert!(rubber.material.is_viscoelastic());
+    let plain = read_mount(&at_root("scenes/mounts/plain-rubber-ve.json")).expect("plain");
+    let target = static_stiffness(&plain);
+    let k = static_stiffness(&mount);
+    assert!(
+        (k / target - 1.0).abs() <= 0.05,
+        "static stiffness {k} N/m against the target {target} N/m"
+    );
+    let reported = study
+        .best
+        .evaluation
+        .properties
+        .as_ref()
+        .expect("properties");
+    assert!((reported.static_stiffness_n_m / k - 1.0).abs() < 1e-9);
+    // The rubber's relaxed modulus is the fitted E_inf, well below the 2.45 MPa that the
+    // fit holds as the storage modulus at 141.4 Hz.
+    assert!(rubber.material.youngs_modulus_pa < 0.8 * 2.45e6);
+    // The winner is confirmed on the fine grid within 1 % of its adaptive-grid objective.
+    let (a, c) = (
+        study.best.evaluation.objective.expect("objective"),
+        study.best.confirmed_objective.expect("confirmed"),
+    );
+    assert!((a / c - 1.0).abs() < 0.01, "adaptive {a}, confirmed {c}");
+}

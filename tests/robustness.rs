@@ -537,6 +537,7 @@ fn build_scene(
             ground: Vec::new(),
         },
         rotors,
+        torques: Vec::new(),
         speed,
         initial_crank_angle_deg: layout.theta0_deg,
         mounts: placements,

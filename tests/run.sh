@@ -13,8 +13,10 @@ if [ ! -f /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf ] && [ -z "${MOUNTSIM_
   fi
 fi
 
-cargo build --release --all-targets
-cargo test --release
+# The `fuzzing` feature adds the fuzz targets' entry points, which tests/fuzz_replay.rs
+# replays the corpus through; clippy in .ci/run builds with the same features.
+cargo build --release --all-targets --features fuzzing
+cargo test --release --features fuzzing
 
 # The recordings the Rust tests left, read by the Python readers other tools are built on.
 venv=target/pyenv
@@ -42,6 +44,36 @@ if [ -f target/test-recordings/standard.rrd ]; then
     --expect-view "TimeSeries=crank speed [rpm]" \
     --expect-view "TextDocument=run"
 fi
+
+# run --csv/--parquet/--wav of a whole standard run-up, read back with pandas, pyarrow and
+# Python's wave module and compared value by value with the MCAP of the same run; prints the
+# sizes and read times of each format (pyarrow is also what rerun-sdk pulls; pinned here).
+"$venv/bin/pip" install --quiet --disable-pip-version-check pandas==2.3.3 pyarrow==26.0.1
+columnar=target/test-recordings/columnar
+mkdir -p "$columnar"
+target/release/mountsim run scenes/standard-periodic-runup.json --quiet --force \
+  --mcap "$columnar/runup.mcap" --csv "$columnar/runup.csv" --parquet "$columnar/runup.parquet" \
+  --wav "$columnar/runup.wav" >/dev/null
+"$venv/bin/python" tests/python/check_columnar.py "$columnar/runup.mcap" --csv "$columnar/runup.csv" \
+  --parquet "$columnar/runup.parquet" --wav "$columnar/runup.wav"
+
+# UFF dataset 58 exports (frf, steady, run --uff) read back with pyuff, a reader mountsim did
+# not write, and compared with the same commands' --json output to 1e-9 relative.
+"$venv/bin/pip" install --quiet --disable-pip-version-check pyuff==2.5.8
+uff_dir=target/test-uff
+rm -rf "$uff_dir" && mkdir -p "$uff_dir"
+bin=target/release/mountsim
+"$bin" frf scenes/mounts/plain-rubber.json scenes/mounts/fig10-material.json --lumped 3000 \
+  --f-max 2000 --points 200 --uff "$uff_dir/frf.uff" --json > "$uff_dir/frf.json"
+"$bin" frf scenes/mounts/fig10-material.json --kind force --end mass:30 --f-max 3000 \
+  --points 301 --uff "$uff_dir/frf-force.uff" --json > "$uff_dir/frf-force.json"
+"$bin" steady scenes/standard-periodic-runup.json --rpm-range 1000:6000:50 \
+  --uff "$uff_dir/steady.uff" --json > "$uff_dir/steady.json"
+"$bin" run scenes/standard-periodic-3000rpm.json --test-duration --quiet \
+  --uff "$uff_dir/run.uff" --json > "$uff_dir/run.json"
+for kind in frf frf-force steady run; do
+  "$venv/bin/python" tests/python/check_uff.py "${kind%-force}" "$uff_dir/$kind.uff" "$uff_dir/$kind.json"
+done
 
 # The recording as a person opens it: the Rerun web viewer in headless Chromium (Debian's
 # package, installed where missing), its screenshot refused if the 3D view or the plots are

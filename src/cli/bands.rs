@@ -148,12 +148,8 @@ pub fn run(args: &BandsArgs) -> Result<()> {
                 &l.stop_bands,
             ));
         }
-        plot::bands(file.partial_path(), &report.mount, &series).map_err(|reason| {
-            crate::Error::Write {
-                path: file.target().to_path_buf(),
-                reason,
-            }
-        })?;
+        plot::bands(file.partial_path(), &report.mount, &series)
+            .map_err(|reason| file.error(reason))?;
         let path = file.commit()?;
         eprintln!("wrote {}", path.display());
     }

@@ -61,12 +61,12 @@ pub fn run_compare(args: &CompareArgs) -> Result<()> {
         }
         comparison.band_width_rpm = width;
     }
-    let models = comparison.load(args.test_duration)?;
+    let scenes = comparison.load(args.test_duration)?;
     let plot_file = match &args.plot {
         Some(p) => Some(OutputFile::prepare_plot(p, args.force, "--plot")?),
         None => None,
     };
-    let report = comparison.run(models)?;
+    let report = comparison.run(scenes)?;
     let reference = comparison.reference().to_path_buf();
     let scored = &report.scenes;
 
@@ -79,13 +79,13 @@ pub fn run_compare(args: &CompareArgs) -> Result<()> {
                     s.analysis
                         .octave_bands
                         .iter()
-                        .map(|b| (b.center_hz, 20.0 * b.rms_m_s2.log10()))
+                        .map(|b| (b.band.mid_hz, b.level_db))
                         .collect()
                 } else {
                     s.analysis
                         .rpm_bands
                         .iter()
-                        .map(|b| (0.5 * (b.lower_rpm + b.upper_rpm), 20.0 * b.rms_m_s2.log10()))
+                        .map(|b| (0.5 * (b.lower_rpm + b.upper_rpm), b.level_db))
                         .collect()
                 },
                 dashed: false,
@@ -95,7 +95,7 @@ pub fn run_compare(args: &CompareArgs) -> Result<()> {
         let (title, x) = if steady {
             (
                 "transmitted acceleration by octave band",
-                "octave band centre (Hz)",
+                "octave band mid-band frequency (Hz, IEC 61260-1)",
             )
         } else {
             ("transmitted acceleration in rpm bands", "crank speed (rpm)")
@@ -104,13 +104,10 @@ pub fn run_compare(args: &CompareArgs) -> Result<()> {
             file.partial_path(),
             title,
             x,
-            "RMS (dB re 1 m/s^2)",
+            "transmitted acceleration level (dB re 1e-6 m/s^2)",
             &series,
         )
-        .map_err(|reason| Error::Write {
-            path: file.target().to_path_buf(),
-            reason,
-        })?;
+        .map_err(|reason| file.error(reason))?;
         let path = file.commit()?;
         eprintln!("wrote {}", path.display());
     }
@@ -203,7 +200,7 @@ fn print_tables(reference: &Path, scored: &[ScoredScene]) -> Result<()> {
         outln!("insertion loss in octave bands (dB):");
         let mut header = format!("{:<38}", "scene");
         for b in &scored[0].analysis.octave_bands {
-            header.push_str(&format!(" {:>8}", format!("{} Hz", b.center_hz)));
+            header.push_str(&format!(" {:>8}", format!("{} Hz", b.band.nominal_hz)));
         }
         outln!("{header}");
         for s in scored {
@@ -287,11 +284,11 @@ pub fn run_check(args: &CheckArgs) -> Result<ExitCode> {
         return Ok(ExitCode::SUCCESS);
     }
     let baseline = read_baseline(&args.baseline)?;
-    let (model, _) = crate::load_scene(&args.scene)?;
-    check_applies(&baseline, &args.baseline, &args.scene, &model)?;
+    let scene = crate::load(&args.scene)?;
+    check_applies(&baseline, &args.baseline, &args.scene, &scene.model)?;
     // Reproduce the baseline's run: its duration and window.
-    let model = model.with_duration(baseline.duration_s, baseline.metrics_from_s);
-    let run = crate::study::run_model(&args.scene, model)?;
+    let scene = scene.with_duration(baseline.duration_s, baseline.metrics_from_s);
+    let run = crate::study::run_model(&args.scene, scene)?;
     let analysis = analyse(&run, crate::study::RPM_BAND_WIDTH);
     let rtol = args.rtol.unwrap_or(baseline.rtol);
     let rows = check(&baseline, &args.baseline, &args.scene, &analysis, rtol)?;

@@ -1,25 +1,19 @@
-//! `mountsim design` and `mountsim merge`.
+//! `mountsim design` and `mountsim merge`: the arguments, the outputs and the report of a
+//! [`Study`]; the workflow itself is the library's.
 
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
-use serde::Serialize;
 
 use super::output::{outln, print_json, OutputFile};
-use crate::design::candidate::{binding, model_with_mount, variables_at_bounds};
-use crate::design::explain::{comparison, dynamics, order_ranges, MountDynamics, OrderRange};
-use crate::design::objective::{adaptive_rpm_grid, resonances};
-use crate::design::search::{binding_when_infeasible, most_common_error};
+use super::progress::{self, StageBars};
 use crate::design::{
-    evaluate_baselines, evaluate_starts, merge, rank, read_design_spec, refine, refinement_starts,
-    uniform_rpm_grid, Candidates, DesignProblem, Evaluation, Objective, RpmCurve, Shard,
+    evaluate_starts, merge, read_candidates, read_design_spec, Candidates, DesignProblem,
+    Evaluation, MergeError, Objective, Shard, Study,
 };
 use crate::error::{Error, Result};
-use crate::linear::LinearModel;
 use crate::plot::{self, FrfSeries};
-use crate::scene::{read_json, MountFile};
+use crate::scene::read_json;
 
 /// Arguments of `mountsim design`.
 #[derive(Debug, Args)]
@@ -74,139 +68,6 @@ pub struct MergeArgs {
     /// Replace the output if it exists.
     #[arg(long)]
     pub force: bool,
-}
-
-fn progress_bar(quiet: bool, len: usize, what: &str) -> ProgressBar {
-    if quiet || !std::io::stderr().is_terminal() {
-        return ProgressBar::hidden();
-    }
-    let bar = ProgressBar::new(len as u64);
-    bar.set_style(
-        ProgressStyle::with_template("{msg:>12} [{bar:40}] {pos}/{len} {elapsed_precise}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> "),
-    );
-    bar.set_message(what.to_string());
-    bar
-}
-
-fn write_json(file: OutputFile, value: &impl Serialize) -> Result<PathBuf> {
-    file.write_json(value)?;
-    file.commit()
-}
-
-/// Reads a candidates file and checks that it is a whole study of this spec.
-fn read_candidates(path: &Path, problem: &DesignProblem) -> Result<Candidates> {
-    let c: Candidates = read_json(path)?;
-    let spec = serde_json::to_value(&problem.spec).map_err(|e| Error::Write {
-        path: path.to_path_buf(),
-        reason: e.to_string(),
-    })?;
-    if c.spec != spec {
-        return Err(Error::field(
-            path,
-            "spec",
-            format!(
-                "these starts were evaluated for another spec than {}",
-                problem.spec_path.display()
-            ),
-        ));
-    }
-    if c.samples != problem.search.samples {
-        return Err(Error::field(
-            path,
-            "samples",
-            format!(
-                "{} starts, but the study has {}",
-                c.samples, problem.search.samples
-            ),
-        ));
-    }
-    if c.shards.len() != c.shard_count || c.starts.len() != c.samples {
-        return Err(Error::field(
-            path,
-            "shards",
-            format!(
-                "holds {} of {} shards ({} of {} starts): merge every shard first",
-                c.shards.len(),
-                c.shard_count,
-                c.starts.len(),
-                c.samples
-            ),
-        ));
-    }
-    let dims = crate::design::candidate::dimensions(problem);
-    for (k, (i, e)) in c.starts.iter().enumerate() {
-        if *i != k || e.x.len() != dims || !e.x.iter().all(|v| (0.0..=1.0).contains(v)) {
-            return Err(Error::field(
-                path,
-                format!("starts[{k}]"),
-                format!(
-                    "is not start {k} of this study (index {i}, {} coordinates in [0, 1] expected, {} given)",
-                    dims,
-                    e.x.len()
-                ),
-            ));
-        }
-    }
-    Ok(c)
-}
-
-/// The transmitted RMS against rpm on the confirmation grid, and its overall value.
-fn confirmed_curve(problem: &DesignProblem, mount: &MountFile) -> Result<Option<RpmCurve>> {
-    let Objective::TransmittedRms {
-        rpm_min,
-        rpm_max,
-        orders,
-    } = &problem.objective
-    else {
-        return Ok(None);
-    };
-    let (_, model) = model_with_mount(problem, mount)?;
-    let linear = LinearModel::assemble(&model);
-    // The fine uniform grid, with the adaptive points added: a crossing narrower than the
-    // uniform step is still resolved.
-    let mut grid = uniform_rpm_grid(*rpm_min, *rpm_max, problem.search.confirm_step_rpm);
-    grid.extend(adaptive_rpm_grid(
-        *rpm_min,
-        *rpm_max,
-        orders,
-        &resonances(&linear),
-        problem.search.confirm_step_rpm,
-        problem.search.points_per_half_width,
-    ));
-    grid.sort_by(f64::total_cmp);
-    grid.dedup();
-    Ok(Some(RpmCurve::new(&linear, &model, grid, orders)))
-}
-
-#[derive(Debug, Serialize)]
-struct Scored<'a> {
-    #[serde(flatten)]
-    evaluation: &'a Evaluation,
-    confirmed_objective: Option<f64>,
-}
-
-#[derive(Debug, Serialize)]
-struct Report<'a> {
-    spec: String,
-    scene: String,
-    objective: &'a str,
-    orders: &'a [OrderRange],
-    best: Scored<'a>,
-    baselines: Vec<Scored<'a>>,
-    candidates: &'a [Evaluation],
-    dynamics: &'a [MountDynamics],
-    explanation: &'a [String],
-    binding: &'a [String],
-    beats_every_baseline: bool,
-}
-
-fn objective_name(problem: &DesignProblem) -> &'static str {
-    match problem.objective {
-        Objective::TransmittedRms { .. } => "transmitted RMS over the rpm range, m/s^2",
-        Objective::StopBandCoverage { .. } => "1 - stop-band coverage of the band",
-    }
 }
 
 fn objective_cell(problem: &DesignProblem, v: Option<f64>) -> String {
@@ -289,7 +150,11 @@ pub fn run(args: &DesignArgs) -> Result<()> {
         problem.search.samples = n;
         problem.spec.search.samples = n;
     }
-    let shard = args.shard.as_deref().map(Shard::parse).transpose()?;
+    let shard = args
+        .shard
+        .as_deref()
+        .map(|s| Shard::parse(s).map_err(|e| Error::argument("--shard", e.to_string())))
+        .transpose()?;
     let prepare = |p: &Option<PathBuf>| {
         p.as_ref()
             .map(|p| OutputFile::prepare(p, args.force))
@@ -303,21 +168,20 @@ pub fn run(args: &DesignArgs) -> Result<()> {
         .as_ref()
         .map(|p| OutputFile::prepare_plot(p, args.force, "--plot"))
         .transpose()?;
-    {
-        // The outputs of one study are files of their own.
-        let outputs: Vec<(&str, &std::path::Path)> = [
-            ("--candidates-out", &args.candidates_out),
-            ("--out", &args.out),
-            ("--scene-out", &args.scene_out),
-            ("--plot", &args.plot),
-        ]
-        .into_iter()
-        .filter_map(|(flag, p)| p.as_deref().map(|p| (flag, p)))
-        .collect();
-        super::output::check_distinct(&outputs)?;
-    }
+    // The outputs of one study are files of their own.
+    let outputs: Vec<(&str, &Path)> = [
+        ("--candidates-out", &args.candidates_out),
+        ("--out", &args.out),
+        ("--scene-out", &args.scene_out),
+        ("--plot", &args.plot),
+    ]
+    .into_iter()
+    .filter_map(|(flag, p)| p.as_deref().map(|p| (flag, p)))
+    .collect();
+    super::output::check_distinct(&outputs)?;
 
     let started = std::time::Instant::now();
+    let show = progress::shown(args.quiet || args.json);
     let candidates = match &args.candidates {
         Some(path) => read_candidates(path, &problem)?,
         None => {
@@ -325,14 +189,20 @@ pub fn run(args: &DesignArgs) -> Result<()> {
             let owned = (0..problem.search.samples)
                 .filter(|&i| shard.owns(i))
                 .count();
-            let bar = progress_bar(args.quiet || args.json, owned, "starts");
+            let bar = progress::bar(
+                show,
+                owned as u64,
+                "{msg:>12} [{bar:40}] {pos}/{len} {elapsed_precise}",
+            );
+            bar.set_message("starts");
             let c = evaluate_starts(&problem, shard, &|| bar.inc(1))?;
             bar.finish_and_clear();
             c
         }
     };
     if let Some(file) = candidates_file {
-        let path = write_json(file, &candidates)?;
+        file.write_json(&candidates)?;
+        let path = file.commit()?;
         eprintln!(
             "wrote {} ({} starts, shard(s) {:?} of {})",
             path.display(),
@@ -345,193 +215,19 @@ pub fn run(args: &DesignArgs) -> Result<()> {
         return Ok(());
     }
 
-    let feasible = candidates
-        .starts
-        .iter()
-        .filter(|(_, e)| e.is_feasible())
-        .count();
-    if feasible == 0 {
-        let n = candidates.starts.len();
-        let evaluated = candidates
-            .starts
-            .iter()
-            .filter(|(_, e)| e.error.is_none())
-            .count();
-        let (field, reason) = match (
-            binding_when_infeasible(&candidates),
-            most_common_error(&candidates),
-        ) {
-            (Some((constraint, broken, least)), _) if evaluated > 0 => (
-                constraint.clone(),
-                format!(
-                    "no start of {n} meets the constraints; the binding one is {constraint}: {broken} of the {evaluated} evaluated starts break it, the closest by {:.1} %",
-                    100.0 * least
-                ),
-            ),
-            (_, Some((error, count))) => (
-                "cell".to_string(),
-                format!("no start of {n} could be evaluated; {count} failed with: {error}"),
-            ),
-            _ => (
-                "constraints".to_string(),
-                format!("no start of {n} meets the constraints"),
-            ),
-        };
-        return Err(Error::field(&problem.spec_path, field, reason));
-    }
-
-    let starts = refinement_starts(&candidates, problem.search.refine);
-    let bar = progress_bar(args.quiet || args.json, starts.len(), "refinement");
-    let refined = refine(&problem, &starts, &|| bar.inc(1));
-    bar.finish_and_clear();
-
-    let mut all: Vec<Evaluation> = candidates
-        .starts
-        .iter()
-        .map(|(_, e)| e.clone())
-        .chain(refined)
-        .collect();
-    rank(&mut all);
-    let best = all[0].clone();
-    let baselines = evaluate_baselines(&problem);
-    let best_file = best.design.mount_file(format!(
-        "Designed by mountsim {} from {} ({}): {}",
-        env!("CARGO_PKG_VERSION"),
-        problem.spec_path.display(),
-        best.origin,
-        best.design.summary()
-    ));
-
-    // Confirmation on the fine uniform grid, and the plot's curves.
-    let best_curve = confirmed_curve(&problem, &best_file)?;
-    let mut curves: Vec<(String, RpmCurve)> = Vec::new();
-    let mut baseline_confirmed = Vec::new();
-    for (b, e) in problem.baselines.iter().zip(&baselines) {
-        let c = if e.error.is_none() {
-            confirmed_curve(&problem, &b.mount)?
-        } else {
-            None
-        };
-        baseline_confirmed.push(c.as_ref().map(RpmCurve::overall_rms_m_s2));
-        if let Some(c) = c {
-            curves.push((b.label.clone(), c));
-        }
-    }
-    let best_confirmed = best_curve.as_ref().map(RpmCurve::overall_rms_m_s2);
-    if let Some(c) = best_curve {
-        curves.push(("best design".into(), c));
-    }
-    let final_value = |adaptive: Option<f64>, confirmed: Option<f64>| confirmed.or(adaptive);
-    let best_value = final_value(best.objective, best_confirmed);
-
-    // How it wins.
-    let ranges = order_ranges(&problem);
-    let mut dyn_all = vec![dynamics(&problem, "best design", &best_file)?];
-    let mut baseline_dynamics = Vec::new();
-    for b in &problem.baselines {
-        match dynamics(&problem, &b.label, &b.mount) {
-            Ok(d) => {
-                baseline_dynamics.push(Some(dyn_all.len()));
-                dyn_all.push(d);
-            }
-            Err(_) => baseline_dynamics.push(None),
-        }
-    }
-    let mut explanation = Vec::new();
-    let mut beats_all = true;
-    for (i, (b, e)) in problem.baselines.iter().zip(&baselines).enumerate() {
-        let value = final_value(e.objective, baseline_confirmed[i]);
-        let (Some(v), Some(best_v)) = (value, best_value) else {
-            beats_all = false;
-            explanation.push(format!(
-                "against {}: not compared, it could not be evaluated ({})",
-                b.label,
-                e.error.as_deref().unwrap_or("no objective")
-            ));
-            continue;
-        };
-        let beats = best_v < v;
-        beats_all &= beats;
-        let verdict = match problem.objective {
-            Objective::TransmittedRms { .. } => format!(
-                "against {}: {:.2} dB {} ({:.5e} against {:.5e} m/s^2)",
-                b.label,
-                20.0 * (v / best_v).log10(),
-                if beats { "better" } else { "worse" },
-                best_v,
-                v
-            ),
-            Objective::StopBandCoverage { .. } => format!(
-                "against {}: coverage {:.1} % against {:.1} %",
-                b.label,
-                100.0 * (1.0 - best_v),
-                100.0 * (1.0 - v)
-            ),
-        };
-        explanation.push(verdict);
-        if let Some(k) = baseline_dynamics[i] {
-            explanation.extend(
-                comparison(&ranges, &dyn_all[0], &dyn_all[k])
-                    .into_iter()
-                    .map(|s| format!("  {s}")),
-            );
-        }
-    }
-    let mut binding_now = best
-        .properties
-        .as_ref()
-        .map(|p| binding(&problem.constraints, p, 0.02))
-        .unwrap_or_default();
-    binding_now.extend(variables_at_bounds(&problem, &best.x, 1e-3));
-    if !beats_all {
-        explanation.push(format!(
-            "the best design does not beat every baseline; what binds it: {}",
-            if binding_now.is_empty() {
-                "no constraint is active (a wider search may do better)".to_string()
-            } else {
-                binding_now.join(", ")
-            }
-        ));
-    }
+    let study = Study::conclude(&problem, &candidates, &StageBars::new(show))?;
 
     if let Some(file) = mount_file {
-        let path = write_json(file, &best_file)?;
+        file.write_json(&study.best_mount)?;
+        let path = file.commit()?;
         eprintln!("wrote {}", path.display());
         if let Some(scene_out) = scene_file {
-            let mut scene = crate::design::candidate::scene_with_mount(
-                &problem,
-                &best_file,
-                best.properties.as_ref().map_or(0.0, |p| p.length_m),
-            );
             let target = args.scene_out.as_deref().unwrap_or(Path::new("."));
-            let mount_name = relative_to_scene(&path, target);
-            scene.description = format!(
-                "{} With every mount replaced by the design of {} ({}), lumped for {} Hz.",
-                problem.scene.description,
-                problem.spec_path.display(),
-                best.design.summary(),
-                problem.lumping_f_max_hz
-            );
-            for m in &mut scene.mounts {
-                m.mount = None;
-                m.mount_file = Some(mount_name.clone());
-            }
-            // The design's chain may be stiffer than the scene's: keep the explicit steps
-            // stable, with a margin of 10 %, rounded down to two digits.
-            let (_, model) = model_with_mount(&problem, &best_file)?;
-            let (body_dt, chain_dt) = LinearModel::assemble(&model).stable_steps()?;
-            if scene.time.dt_s > 0.9 * body_dt {
-                // A whole number of steps per recorded sample.
-                let per_sample = (1.0 / (scene.time.record_rate_hz * 0.9 * body_dt)).ceil();
-                scene.time.dt_s = 1.0 / (scene.time.record_rate_hz * per_sample);
-            }
-            if scene.time.chain_substep_max_s > 0.9 * chain_dt {
-                scene.time.chain_substep_max_s = crate::round_down(0.9 * chain_dt, 2);
-            }
+            let scene = study.scene(&problem, &relative_to_scene(&path, target))?;
             // The scene must load as written (its mount file is in place by now).
             let check_path = scene_out.partial_path().to_path_buf();
             scene_out.write_json(&scene)?;
-            crate::load_scene(&check_path).map_err(|e| Error::Write {
+            crate::load(&check_path).map_err(|e| Error::Write {
                 path: target.to_path_buf(),
                 reason: format!("the scene written does not load: {e}"),
             })?;
@@ -540,98 +236,88 @@ pub fn run(args: &DesignArgs) -> Result<()> {
         }
     }
     if let Some(file) = plot_file {
-        let series: Vec<FrfSeries> = curves
-            .iter()
-            .map(|(label, c)| FrfSeries {
-                label: format!("{label}: {:.3e} m/s^2 overall", c.overall_rms_m_s2()),
-                points: c
-                    .rpm
-                    .iter()
-                    .zip(&c.rms_m_s2)
-                    .map(|(&r, &v)| (r, 20.0 * v.max(1e-300).log10()))
-                    .collect(),
-                dashed: false,
-            })
-            .collect();
-        plot::curves(
-            file.partial_path(),
-            &match &problem.objective {
-                Objective::TransmittedRms { orders, .. } => {
-                    format!("Transmitted acceleration RMS (steady solve), orders {orders:?}")
-                }
-                Objective::StopBandCoverage { .. } => {
-                    "Transmitted acceleration RMS (steady solve)".to_string()
-                }
-            },
-            "crank speed (rpm)",
-            "transmitted RMS (dB re 1 m/s^2)",
-            &series,
-        )
-        .map_err(|reason| file.error(reason))?;
-        let path = file.commit()?;
-        eprintln!("wrote {}", path.display());
+        plot_curves(&problem, &study, file)?;
     }
-
     if args.json {
-        let report = Report {
-            spec: problem.spec_path.display().to_string(),
-            scene: problem.scene_path.display().to_string(),
-            objective: objective_name(&problem),
-            orders: &ranges,
-            best: Scored {
-                evaluation: &best,
-                confirmed_objective: best_confirmed,
-            },
-            baselines: baselines
-                .iter()
-                .zip(&baseline_confirmed)
-                .map(|(e, c)| Scored {
-                    evaluation: e,
-                    confirmed_objective: *c,
-                })
-                .collect(),
-            candidates: &all,
-            dynamics: &dyn_all,
-            explanation: &explanation,
-            binding: &binding_now,
-            beats_every_baseline: beats_all,
-        };
-        print_json(&report)?;
-        return Ok(());
+        return print_json(&study);
     }
+    print_report(&problem, &study, args.top, started.elapsed().as_secs_f64())
+}
 
+/// The transmitted RMS against rpm of the baselines and the winner, in dB.
+fn plot_curves(problem: &DesignProblem, study: &Study, file: OutputFile) -> Result<()> {
+    let series: Vec<FrfSeries> = study
+        .curves
+        .iter()
+        .map(|(label, c)| FrfSeries {
+            label: format!("{label}: {:.3e} m/s^2 overall", c.overall_rms_m_s2()),
+            points: c
+                .rpm
+                .iter()
+                .zip(&c.rms_m_s2)
+                .map(|(&r, &v)| (r, crate::metrics::acceleration_level_db(v.max(1e-300))))
+                .collect(),
+            dashed: false,
+        })
+        .collect();
+    let title = match &problem.objective {
+        Objective::TransmittedRms { orders, .. } => {
+            format!("Transmitted acceleration RMS (steady solve), orders {orders:?}")
+        }
+        Objective::StopBandCoverage { .. } => {
+            "Transmitted acceleration RMS (steady solve)".to_string()
+        }
+    };
+    plot::curves(
+        file.partial_path(),
+        &title,
+        "crank speed (rpm)",
+        "transmitted acceleration level (dB re 1e-6 m/s^2)",
+        &series,
+    )
+    .map_err(|reason| file.error(reason))?;
+    let path = file.commit()?;
+    eprintln!("wrote {}", path.display());
+    Ok(())
+}
+
+/// The study as text: the header, the candidate table, the winner, the dynamics and the
+/// verdict.
+fn print_report(problem: &DesignProblem, study: &Study, top: usize, wall_s: f64) -> Result<()> {
     outln!(
         "design study {} on {}: {} starts ({} feasible) and {} refinements in {:.1} s",
         problem.spec_path.display(),
         problem.scene_path.display(),
-        candidates.starts.len(),
-        feasible,
-        all.len() - candidates.starts.len(),
-        started.elapsed().as_secs_f64()
+        study.starts,
+        study.feasible_starts,
+        study.refinements(),
+        wall_s
     );
-    outln!("objective: {}", objective_name(&problem));
-    let order_text: Vec<String> = ranges
+    outln!("objective: {}", study.objective);
+    let order_text: Vec<String> = study
+        .orders
         .iter()
         .map(|r| format!("order {}: {:.0}-{:.0} Hz", r.order, r.f_min_hz, r.f_max_hz))
         .collect();
     outln!("excitation: {}", order_text.join(", "));
     outln!();
-    let mut rows: Vec<&Evaluation> = all.iter().take(args.top).collect();
-    rows.extend(baselines.iter());
-    print_table(&problem, &rows)?;
+    let mut rows: Vec<&Evaluation> = study.candidates.iter().take(top).collect();
+    rows.extend(study.baselines.iter().map(|b| &b.evaluation));
+    print_table(problem, &rows)?;
     outln!();
+    let best = &study.best.evaluation;
     outln!("best: {} ({})", best.design.summary(), best.origin);
-    if let (Some(a), Some(c)) = (best.objective, best_confirmed) {
+    if let (Some(a), Some(c)) = (best.objective, study.best.confirmed_objective) {
         outln!(
             "  objective {a:.5e} on the adaptive grid, {c:.5e} on the {} rpm grid ({:+.3} %)",
             problem.search.confirm_step_rpm,
             100.0 * (a / c - 1.0)
         );
     }
-    if !binding_now.is_empty() {
-        outln!("  binding: {}", binding_now.join(", "));
+    if !study.binding.is_empty() {
+        outln!("  binding: {}", study.binding.join(", "));
     }
-    for d in &dyn_all {
+    for d in &study.dynamics {
         let modes: Vec<String> = d
             .modes_in_range
             .iter()
@@ -672,7 +358,7 @@ pub fn run(args: &DesignArgs) -> Result<()> {
         );
     }
     outln!();
-    for line in &explanation {
+    for line in &study.explanation {
         outln!("{line}");
     }
     Ok(())
@@ -686,8 +372,12 @@ pub fn run_merge(args: &MergeArgs) -> Result<()> {
         let c: Candidates = read_json(f)?;
         parts.push((f.display().to_string(), c));
     }
-    let merged = merge(parts)?;
-    let path = write_json(out, &merged)?;
+    let merged = merge(parts).map_err(|e| match e {
+        MergeError::File(e) => e,
+        other => Error::argument("merge", other.to_string()),
+    })?;
+    out.write_json(&merged)?;
+    let path = out.commit()?;
     eprintln!(
         "wrote {} ({} starts from {} shards)",
         path.display(),

@@ -2,19 +2,16 @@
 //! frequency the percentiles and means of the samples' transmissibility and the localisation
 //! factor, beside the periodic mount's transmissibility and attenuation.
 
-use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::{Args, ValueEnum};
-use indicatif::{ProgressBar, ProgressStyle};
-use plotters::coord::Shift;
-use plotters::prelude::*;
 use serde::Serialize;
 
 use super::args::{DampingArg, OutputArgs};
 use super::bands::describe_mount;
 use super::output::{outln, print_json, OutputFile};
+use super::progress;
 use crate::disorder::{
     ensemble, Disorder, DisorderError, Distribution, Ensemble, EnsembleParameters, EnsemblePoint,
     FrequencyGrid,
@@ -153,26 +150,16 @@ pub fn run(args: &DisorderArgs) -> Result<()> {
         ..EnsembleParameters::default()
     };
 
-    let show = !args.quiet && !args.output.json && std::io::stderr().is_terminal();
-    let bar = show.then(|| {
-        let bar = ProgressBar::new(grid.points() as u64);
-        bar.set_style(
-            ProgressStyle::with_template("{bar:40} {pos}/{len} frequencies, ETA {eta}")
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        bar
-    });
-    let progress = |n: usize| {
-        if let Some(b) = &bar {
-            b.inc(n as u64);
-        }
-    };
+    let bar = progress::bar(
+        progress::shown(args.quiet || args.output.json),
+        grid.points() as u64,
+        "{bar:40} {pos}/{len} frequencies, ETA {eta}",
+    );
+    let progress = |n: usize| bar.inc(n as u64);
     let started = Instant::now();
     let result = ensemble(&mount, &disorder, &grid, &parameters, Some(&progress));
     let wall_time_s = started.elapsed().as_secs_f64();
-    if let Some(b) = &bar {
-        b.finish_and_clear();
-    }
+    bar.finish_and_clear();
     let Ensemble {
         points,
         samples,
@@ -206,10 +193,12 @@ pub fn run(args: &DisorderArgs) -> Result<()> {
         .iter()
         .map(|b| (b.lower_hz, b.upper_hz))
         .collect();
-        plot(file.partial_path(), &report, &bands).map_err(|reason| Error::Write {
-            path: file.target().to_path_buf(),
-            reason,
-        })?;
+        let title = format!(
+            "{}: {} cells, sigma {} ({}), {} samples",
+            report.mount, report.cells, report.sigma, report.distribution, report.samples
+        );
+        crate::plot::disorder(file.partial_path(), &title, &report.points, &bands)
+            .map_err(|reason| file.error(reason))?;
         let path = file.commit()?;
         if !args.output.json {
             eprintln!("wrote {}", path.display());
@@ -312,224 +301,4 @@ fn print_csv(report: &DisorderReport) -> Result<()> {
         );
     }
     Ok(())
-}
-
-// ---- The figure --------------------------------------------------------------------------
-
-fn plot_error<E: std::fmt::Debug>(e: E) -> String {
-    format!("plotting failed: {e:?}")
-}
-
-/// The figure: the samples' transmissibility (5-95 % band, median, means) against the
-/// periodic mount's (top), and the localisation factor against the periodic attenuation on
-/// a logarithmic axis (bottom); stop bands of the undamped cell shaded.
-fn plot(
-    path: &Path,
-    report: &DisorderReport,
-    stop_bands: &[(f64, f64)],
-) -> std::result::Result<(), String> {
-    crate::plot::ensure_font()?;
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase())
-        .unwrap_or_default();
-    let size = (1100, 900);
-    match ext.as_str() {
-        "svg" => draw(
-            SVGBackend::new(path, size).into_drawing_area(),
-            report,
-            stop_bands,
-        ),
-        "png" => draw(
-            BitMapBackend::new(path, size).into_drawing_area(),
-            report,
-            stop_bands,
-        ),
-        _ => Err(format!(
-            "the plot's extension must be .svg or .png (got \"{}\")",
-            path.display()
-        )),
-    }
-}
-
-fn draw<DB: DrawingBackend>(
-    root: DrawingArea<DB, Shift>,
-    report: &DisorderReport,
-    stop_bands: &[(f64, f64)],
-) -> std::result::Result<(), String>
-where
-    DB::ErrorType: 'static,
-{
-    let points = &report.points;
-    let (Some(first), Some(last)) = (points.first(), points.last()) else {
-        return Err("nothing to plot".into());
-    };
-    let (f_lo, f_hi) = (first.frequency_hz, last.frequency_hz);
-    root.fill(&WHITE).map_err(plot_error)?;
-    let root = root
-        .titled(
-            &format!(
-                "{}: {} cells, sigma {} ({}), {} samples",
-                report.mount, report.cells, report.sigma, report.distribution, report.samples
-            ),
-            ("sans-serif", 24),
-        )
-        .map_err(plot_error)?;
-    let (upper, lower) = root.split_vertically(root.dim_in_pixel().1 * 55 / 100);
-    let blue = RGBColor(31, 119, 180);
-    let red = RGBColor(214, 39, 40);
-    let green = RGBColor(44, 160, 44);
-    let grey = RGBColor(200, 200, 200).mix(0.5);
-
-    // Transmissibility, dB.
-    let finite = |v: f64| v.is_finite().then_some(v);
-    let values = || {
-        points
-            .iter()
-            .flat_map(|p| [p.p5_db, p.p95_db, p.periodic_db, p.mean_magnitude_db])
-            .filter_map(finite)
-    };
-    let y_max = values().fold(f64::NEG_INFINITY, f64::max).max(0.0) + 5.0;
-    let y_min = values().fold(f64::INFINITY, f64::min).max(y_max - 300.0) - 5.0;
-    let clip = |v: f64| v.clamp(y_min, y_max);
-    let mut chart = ChartBuilder::on(&upper)
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
-        .build_cartesian_2d(f_lo..f_hi, y_min..y_max)
-        .map_err(plot_error)?;
-    chart
-        .configure_mesh()
-        .x_desc("frequency (Hz)")
-        .y_desc("transmissibility (dB)")
-        .draw()
-        .map_err(plot_error)?;
-    chart
-        .draw_series(
-            stop_bands
-                .iter()
-                .map(|b| Rectangle::new([(b.0, y_min), (b.1, y_max)], grey.filled())),
-        )
-        .map_err(plot_error)?;
-    let band: Vec<(f64, f64)> = points
-        .iter()
-        .map(|p| (p.frequency_hz, clip(p.p95_db)))
-        .chain(points.iter().rev().map(|p| (p.frequency_hz, clip(p.p5_db))))
-        .collect();
-    chart
-        .draw_series(std::iter::once(Polygon::new(band, blue.mix(0.25).filled())))
-        .map_err(plot_error)?
-        .label("samples, 5-95 %")
-        .legend(move |(x, y)| {
-            Rectangle::new([(x, y - 5), (x + 20, y + 5)], blue.mix(0.25).filled())
-        });
-    let line = |f: fn(&EnsemblePoint) -> f64| -> Vec<(f64, f64)> {
-        points
-            .iter()
-            .map(|p| (p.frequency_hz, clip(f(p))))
-            .collect()
-    };
-    chart
-        .draw_series(LineSeries::new(line(|p| p.median_db), blue.stroke_width(2)))
-        .map_err(plot_error)?
-        .label("median")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], blue.stroke_width(2)));
-    chart
-        .draw_series(DashedLineSeries::new(
-            line(|p| p.mean_db),
-            6,
-            4,
-            green.stroke_width(2),
-        ))
-        .map_err(plot_error)?
-        .label("mean of dB")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], green.stroke_width(2)));
-    chart
-        .draw_series(DashedLineSeries::new(
-            line(|p| p.mean_magnitude_db),
-            2,
-            3,
-            red.stroke_width(2),
-        ))
-        .map_err(plot_error)?
-        .label("mean of |TR|")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], red.stroke_width(2)));
-    chart
-        .draw_series(LineSeries::new(
-            line(|p| p.periodic_db),
-            BLACK.stroke_width(2),
-        ))
-        .map_err(plot_error)?
-        .label("periodic")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::LowerLeft)
-        .draw()
-        .map_err(plot_error)?;
-
-    // Localisation factor and attenuation, Np per cell, logarithmic.
-    let positive = || {
-        points
-            .iter()
-            .flat_map(|p| [p.localisation_np, p.periodic_alpha_np])
-            .filter(|v| v.is_finite() && *v > 0.0)
-    };
-    let hi = positive().fold(1e-12, f64::max) * 2.0;
-    let lo = positive()
-        .fold(f64::INFINITY, f64::min)
-        .max(hi * 1e-6)
-        .min(hi / 10.0)
-        * 0.5;
-    let floor = |v: f64| if v.is_finite() { v.clamp(lo, hi) } else { lo };
-    let mut chart = ChartBuilder::on(&lower)
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
-        .build_cartesian_2d(f_lo..f_hi, (lo..hi).log_scale())
-        .map_err(plot_error)?;
-    chart
-        .configure_mesh()
-        .x_desc("frequency (Hz)")
-        .y_desc("Np per cell")
-        .y_label_formatter(&|v| format!("{v:.0e}"))
-        .draw()
-        .map_err(plot_error)?;
-    chart
-        .draw_series(
-            stop_bands
-                .iter()
-                .map(|b| Rectangle::new([(b.0, lo), (b.1, hi)], grey.filled())),
-        )
-        .map_err(plot_error)?;
-    chart
-        .draw_series(LineSeries::new(
-            points
-                .iter()
-                .map(|p| (p.frequency_hz, floor(p.periodic_alpha_np))),
-            BLACK.stroke_width(2),
-        ))
-        .map_err(plot_error)?
-        .label("periodic alpha")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
-    chart
-        .draw_series(LineSeries::new(
-            points
-                .iter()
-                .map(|p| (p.frequency_hz, floor(p.localisation_np))),
-            red.stroke_width(2),
-        ))
-        .map_err(plot_error)?
-        .label("localisation factor gamma")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], red.stroke_width(2)));
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::LowerRight)
-        .draw()
-        .map_err(plot_error)?;
-    root.present().map_err(plot_error)
 }

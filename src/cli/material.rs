@@ -359,8 +359,5 @@ fn plot_report(file: &OutputFile, report: &MaterialsReport) -> Result<()> {
         "loss factor (%), storage modulus (MPa)",
         &series,
     )
-    .map_err(|reason| Error::Write {
-        path: file.target().to_path_buf(),
-        reason,
-    })
+    .map_err(|reason| file.error(reason))
 }

@@ -3,12 +3,15 @@
 
 mod args;
 mod bands;
+mod campbell;
 mod compare;
 mod design;
 mod disorder;
 mod frf;
 mod material;
+mod orders;
 mod output;
+mod progress;
 mod run;
 pub mod signals;
 mod steady;
@@ -57,6 +60,10 @@ pub enum Command {
     Disorder(disorder::DisorderArgs),
     /// The material laws of a mount: Prony terms, E'(f) and eta(f) against the fit's target.
     Material(material::MaterialArgs),
+    /// Order cuts of a run, tracked on the crank angle, beside the steady solve's.
+    Orders(orders::OrdersArgs),
+    /// The Campbell diagram of a run: short-time spectra against rpm, orders and modes over it.
+    Campbell(campbell::CampbellArgs),
 }
 
 /// Runs a parsed command line.
@@ -91,6 +98,12 @@ fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Merge(args) => design::run_merge(&args)?,
         Command::Disorder(args) => disorder::run(&args)?,
         Command::Material(args) => material::run(&args)?,
+        Command::Orders(args) => {
+            orders::run(&args)?;
+        }
+        Command::Campbell(args) => {
+            campbell::run(&args)?;
+        }
     }
     Ok(ExitCode::SUCCESS)
 }

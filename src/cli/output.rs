@@ -128,7 +128,7 @@ impl OutputFile {
                 ),
             ));
         }
-        crate::plot::ensure_font().map_err(|reason| Error::argument(flag, reason))?;
+        crate::plot::ensure_font().map_err(|reason| Error::argument(flag, reason.to_string()))?;
         Self::prepare(target, force)
     }
 

@@ -11,7 +11,11 @@ use super::output::{check_distinct, outln, print_json, OutputFile};
 use super::signals;
 use crate::error::{Error, Result};
 use crate::metrics::{MetricsRecorder, RunSummary, SharedMetrics};
+use crate::record::columnar::CsvRecorder;
+#[cfg(feature = "parquet")]
+use crate::record::columnar::ParquetRecorder;
 use crate::record::mcap::{McapOptions, McapRecorder};
+use crate::record::wav::WavRecorder;
 use crate::record::Recorder;
 use crate::sim::{self, RunOptions};
 
@@ -33,9 +37,28 @@ pub struct RunArgs {
     /// Write an MCAP recording to this file.
     #[arg(long, value_name = "FILE")]
     pub mcap: Option<PathBuf>,
+    /// Write each mount's transmitted acceleration and bottom force over the whole run as
+    /// UFF dataset 58 (ASCII time histories) to this file.
+    #[arg(long, value_name = "FILE")]
+    pub uff: Option<PathBuf>,
     /// Rerun output: spawn (a viewer), connect[=ADDR] (a running viewer) or save=FILE.rrd.
     #[arg(long, value_name = "MODE")]
     pub rerun: Option<String>,
+    /// Write the time series as CSV to this file: one row per recorded sample (time, crank
+    /// angle, rpm, each mount's transmitted acceleration and bottom force, the engine's and
+    /// the receiver's accelerations).
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// Write the same time series as a Parquet file.
+    #[arg(long, value_name = "FILE")]
+    pub parquet: Option<PathBuf>,
+    /// Write one mount's transmitted acceleration as a mono WAV file, normalised to full
+    /// scale, the scale in its INFO comment.
+    #[arg(long, value_name = "FILE")]
+    pub wav: Option<PathBuf>,
+    /// The mount whose transmitted acceleration --wav writes (default: the scene's first).
+    #[arg(long, value_name = "MOUNT", requires = "wav")]
+    pub wav_mount: Option<String>,
     /// Display gain of the motion in the 3D views (micrometres are invisible at 1). Default:
     /// the engine's peak motion about 5 % of its size, from the steady solve.
     #[arg(long, value_name = "GAIN")]
@@ -137,7 +160,12 @@ fn check_run_size(
 
 /// Runs `mountsim run`.
 pub fn run(args: &RunArgs) -> Result<RunSummary> {
-    let (model, text) = crate::load_scene(&args.scene)?;
+    let crate::CheckedScene {
+        model,
+        equilibrium,
+        text,
+        ..
+    } = crate::load(&args.scene)?;
     let model = match (args.duration, args.test_duration) {
         (Some(d), _) => {
             if !(d.is_finite() && d > 0.0) {
@@ -162,16 +190,53 @@ pub fn run(args: &RunArgs) -> Result<RunSummary> {
         Some(mode) => Some(RerunTarget::parse(mode)?),
         None => None,
     };
-    if let (Some(mcap), Some(RerunTarget::Save(rrd))) = (&args.mcap, &rerun_target) {
-        check_distinct(&[("--mcap", mcap), ("--rerun save=", rrd)])?;
-    }
+    let rrd_path = match &rerun_target {
+        Some(RerunTarget::Save(p)) => Some(p.as_path()),
+        _ => None,
+    };
+    let named: Vec<(&str, &Path)> = [
+        ("--mcap", args.mcap.as_deref()),
+        ("--rerun save=", rrd_path),
+        ("--csv", args.csv.as_deref()),
+        ("--parquet", args.parquet.as_deref()),
+        ("--wav", args.wav.as_deref()),
+        ("--uff", args.uff.as_deref()),
+    ]
+    .into_iter()
+    .filter_map(|(flag, p)| p.map(|p| (flag, p)))
+    .collect();
+    check_distinct(&named)?;
     let outputs = [
         args.mcap.as_deref(),
-        match &rerun_target {
-            Some(RerunTarget::Save(p)) => Some(p.as_path()),
-            _ => None,
-        },
+        rrd_path,
+        args.csv.as_deref(),
+        args.parquet.as_deref(),
     ];
+    let wav_mount = match (&args.wav, &args.wav_mount) {
+        (None, _) => None,
+        (Some(_), None) => Some(0),
+        (Some(_), Some(name)) => Some(
+            model
+                .mounts
+                .iter()
+                .position(|m| &m.name == name)
+                .ok_or_else(|| {
+                    Error::argument(
+                        "--wav-mount",
+                        format!(
+                            "{}: no mount named \"{name}\" (the scene's mounts: {})",
+                            args.scene.display(),
+                            model
+                                .mounts
+                                .iter()
+                                .map(|m| m.name.as_str())
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        ),
+                    )
+                })?,
+        ),
+    };
     check_run_size(&model, args, &outputs)?;
     if let Some(g) = args.display_gain {
         if !(g.is_finite() && g > 0.0) {
@@ -193,6 +258,19 @@ pub fn run(args: &RunArgs) -> Result<RunSummary> {
         Some(RerunTarget::Save(p)) => Some(OutputFile::prepare(p, args.force)?),
         _ => None,
     };
+    let prepare = |p: &Option<PathBuf>| -> Result<Option<OutputFile>> {
+        p.as_deref()
+            .map(|p| OutputFile::prepare(p, args.force))
+            .transpose()
+    };
+    let csv_file = prepare(&args.csv)?;
+    let parquet_file = prepare(&args.parquet)?;
+    let wav_file = prepare(&args.wav)?;
+    let uff_file = prepare(&args.uff)?;
+    // The time histories for --uff: every recorded sample from t = 0.
+    let mut histories = uff_file
+        .as_ref()
+        .map(|_| MetricsRecorder::new(0.0, Vec::new()));
     #[cfg(feature = "rerun")]
     let mut rerun = match &rerun_target {
         Some(target) => {
@@ -255,6 +333,31 @@ pub fn run(args: &RunArgs) -> Result<RunSummary> {
         }
         None => None,
     };
+    let mut csv = csv_file
+        .as_ref()
+        .map(|f| CsvRecorder::create_named(f.partial_path(), f.target()))
+        .transpose()?;
+    #[cfg(feature = "parquet")]
+    let mut parquet = parquet_file
+        .as_ref()
+        .map(|f| ParquetRecorder::create_named(f.partial_path(), f.target()))
+        .transpose()?;
+    #[cfg(not(feature = "parquet"))]
+    if parquet_file.is_some() {
+        return Err(Error::argument(
+            "--parquet",
+            "Parquet output needs the `parquet` feature (build with default features)",
+        ));
+    }
+    let mut wav = match (&wav_file, wav_mount) {
+        (Some(f), Some(i)) => Some(WavRecorder::create_named(
+            f.partial_path(),
+            f.target(),
+            i,
+            &model.mounts[i].name,
+        )),
+        _ => None,
+    };
 
     let show = !args.quiet && !args.json && std::io::stderr().is_terminal();
     let bar = if show {
@@ -289,11 +392,24 @@ pub fn run(args: &RunArgs) -> Result<RunSummary> {
         if let Some(m) = mcap.as_mut() {
             recorders.push(m);
         }
+        if let Some(c) = csv.as_mut() {
+            recorders.push(c);
+        }
+        #[cfg(feature = "parquet")]
+        if let Some(p) = parquet.as_mut() {
+            recorders.push(p);
+        }
+        if let Some(w) = wav.as_mut() {
+            recorders.push(w);
+        }
+        if let Some(h) = histories.as_mut() {
+            recorders.push(h);
+        }
         #[cfg(feature = "rerun")]
         if let Some(r) = rerun.as_mut() {
             recorders.push(r);
         }
-        sim::run(&model, &mut recorders, &options, &mut || {
+        sim::run_from(&model, &equilibrium, &mut recorders, &options, &mut || {
             serde_json::to_value(reader.summary()).unwrap_or_else(|e| {
                 // Kept for the report below; the recordings then carry no summary.
                 summary_error = Some(e.to_string());
@@ -332,10 +448,34 @@ pub fn run(args: &RunArgs) -> Result<RunSummary> {
     #[cfg(not(feature = "rerun"))]
     let rrd_complete = false;
     let mcap_complete = mcap.as_ref().is_some_and(|m| m.is_complete());
+    let csv_complete = csv.as_ref().is_some_and(|c| c.is_complete());
+    #[cfg(feature = "parquet")]
+    let parquet_complete = parquet.as_ref().is_some_and(|p| p.is_complete());
+    #[cfg(not(feature = "parquet"))]
+    let parquet_complete = false;
+    let wav_complete = wav.as_ref().is_some_and(|w| w.is_complete());
+    if let Some(g) = wav.as_ref().and_then(|w| w.gain()) {
+        if !args.json {
+            eprintln!(
+                "wav: {} frames at {} Hz, full scale {:.6e} m/s^2",
+                g.frames, g.rate_hz, g.full_scale_m_s2
+            );
+        }
+    }
     drop(mcap);
+    drop(csv);
+    #[cfg(feature = "parquet")]
+    drop(parquet);
+    drop(wav);
     #[cfg(feature = "rerun")]
     drop(rerun);
-    for (file, complete) in [(rrd_file, rrd_complete), (mcap_file, mcap_complete)] {
+    for (file, complete) in [
+        (rrd_file, rrd_complete),
+        (mcap_file, mcap_complete),
+        (csv_file, csv_complete),
+        (parquet_file, parquet_complete),
+        (wav_file, wav_complete),
+    ] {
         let Some(file) = file else { continue };
         if complete {
             match file.commit() {
@@ -359,6 +499,31 @@ pub fn run(args: &RunArgs) -> Result<RunSummary> {
             if result.is_ok() {
                 write_errors.push(file.error("the recording could not be completed"));
             }
+        }
+    }
+    // The time histories are written only for a run that completed: an interrupted or
+    // failed run leaves no UFF file (an existing one stays as it was).
+    if let (Some(file), Some(h)) = (uff_file, &histories) {
+        if result.is_ok() {
+            let datasets =
+                crate::export::run_time_histories(&args.scene.display().to_string(), &model, h);
+            let written = crate::export::uff::uff58_text(&datasets)
+                .map_err(|e| file.error(e))
+                .and_then(|text| file.write_all(text.as_bytes()))
+                .and_then(|()| file.commit());
+            match written {
+                Ok(path) => {
+                    if !args.json {
+                        eprintln!("wrote {}", path.display());
+                    }
+                }
+                Err(e) => write_errors.push(e),
+            }
+        } else {
+            eprintln!(
+                "{}: the run did not complete, so no time histories were written",
+                file.target().display()
+            );
         }
     }
     // The run's own error first: when a write failed, it is that write's error.

@@ -1,6 +1,7 @@
 //! A candidate design: its decoding from the unit hypercube, its mount, the scene it goes
 //! into, its properties and its constraint violations.
 
+use std::collections::BTreeMap;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
@@ -10,7 +11,7 @@ use crate::error::{Error, Result};
 use crate::linear::LinearModel;
 use crate::model::Model;
 use crate::mount::Mount;
-use crate::scene::{LumpingSpec, MountFile, SceneFile, SegmentSpec};
+use crate::scene::{LumpingSpec, MaterialSpec, MountFile, SceneFile, SegmentSpec};
 use crate::tmm::{Damping, Segment};
 
 /// A concrete design: a cell of segments repeated `cells` times.
@@ -23,11 +24,20 @@ pub struct Design {
 }
 
 impl Design {
-    /// The design as a mount file.
-    pub fn mount_file(&self, description: impl Into<String>) -> MountFile {
+    /// The design as a mount file, carrying the definitions of `materials` (a spec's own
+    /// materials) that its segments use.
+    pub fn mount_file(
+        &self,
+        description: impl Into<String>,
+        materials: &BTreeMap<String, MaterialSpec>,
+    ) -> MountFile {
         MountFile {
             description: description.into(),
-            materials: Default::default(),
+            materials: materials
+                .iter()
+                .filter(|(name, _)| self.cell.iter().any(|s| &s.material == *name))
+                .map(|(name, m)| (name.clone(), m.clone()))
+                .collect(),
             engine_end: Vec::new(),
             cell: self.cell.clone(),
             cells: self.cells,
@@ -261,13 +271,15 @@ pub fn scene_with_mount(problem: &DesignProblem, mount: &MountFile, length_m: f6
 
 /// The checked model of the scene with `mount` in it.
 pub fn model_with_mount(problem: &DesignProblem, mount: &MountFile) -> Result<(Mount, Model)> {
-    let checked = mount.to_mount("candidate").map_err(|e| {
-        Error::field(
-            &problem.spec_path,
-            format!("candidate.{}", e.field),
-            e.reason,
-        )
-    })?;
+    let checked = mount
+        .to_mount_in("candidate", problem.spec_path.parent())
+        .map_err(|e| {
+            Error::field(
+                &problem.spec_path,
+                format!("candidate.{}", e.field),
+                e.reason,
+            )
+        })?;
     let scene = scene_with_mount(problem, mount, checked.length_m());
     let model = Model::from_scene(&scene, &problem.scene_path)?;
     Ok((checked, model))

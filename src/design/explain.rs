@@ -106,10 +106,13 @@ pub fn dynamics(problem: &DesignProblem, label: &str, mount: &MountFile) -> Resu
         .collect();
     let linear = LinearModel::assemble(&model);
     let bodies = linear.dofs.bodies();
+    // Each viscoelastic spring at the mode's own frequency (the relaxed model would put the
+    // surge modes about 15 % low, undamped).
+    let f_top_hz = ranges.iter().map(|r| r.f_max_hz).fold(0.0, f64::max);
     let modes_in_range = linear
-        .modes()
+        .modes_below(f_top_hz)
         .into_iter()
-        .filter_map(|(f, zeta, phi)| {
+        .filter_map(|(f, zeta, phi, _)| {
             let excited: Vec<f64> = ranges
                 .iter()
                 .filter(|r| f >= r.f_min_hz && f <= r.f_max_hz)

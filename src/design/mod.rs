@@ -30,17 +30,25 @@
 //! (relative constraint excess)`. The start stage splits into shards (`--shard I/N`,
 //! round-robin over the start index) whose outputs [`search::merge`] combines into exactly
 //! what one unsharded run evaluates.
+//!
+//! # The study
+//!
+//! [`Study::conclude`] takes the evaluated starts to the verdict (refinement, ranking,
+//! confirmation, explanation), and [`Study::scene`] writes the spec's scene around the
+//! winner.
 
 pub mod candidate;
 pub mod explain;
 pub mod objective;
 pub mod search;
 pub mod spec;
+pub mod study;
 
 pub use candidate::{first_surge_hz, Design, Properties, Violation};
 pub use objective::{adaptive_rpm_grid, stop_band_coverage, uniform_rpm_grid, RpmCurve};
 pub use search::{
     evaluate_baselines, evaluate_starts, latin_hypercube, merge, rank, refine, refinement_starts,
-    Candidates, Evaluation, Shard,
+    Candidates, Evaluation, MergeError, Shard, ShardError,
 };
 pub use spec::{read_design_spec, DesignProblem, DesignSpecFile, Objective};
+pub use study::{read_candidates, Scored, Study};

@@ -69,14 +69,12 @@ pub fn uniform_rpm_grid(rpm_min: f64, rpm_max: f64, step_rpm: f64) -> Vec<f64> {
 /// sum over orders |a|^2 / 2)`, m/s^2, from the steady solve.
 pub fn transmitted_rms_at(linear: &LinearModel, model: &Model, rpm: f64, orders: &[f64]) -> f64 {
     let point = linear.steady(model, rpm);
-    let mounts = model.mounts.len().max(1) as f64;
-    let mut sum = 0.0;
-    for o in point.orders.iter().filter(|o| orders.contains(&o.order)) {
-        for a in &o.transmitted_m_s2 {
-            sum += 0.5 * a.norm_sqr();
-        }
-    }
-    (sum / mounts).sqrt()
+    let counted = || point.orders.iter().filter(|o| orders.contains(&o.order));
+    crate::metrics::rms_over_mounts((0..model.mounts.len()).map(|i| {
+        counted()
+            .map(|o| 0.5 * o.transmitted_m_s2[i].norm_sqr())
+            .sum::<f64>()
+    }))
 }
 
 /// The transmitted RMS of a model against rpm, and its RMS over the range.

@@ -73,7 +73,7 @@ pub fn evaluate_mount(
     violations_in: Vec<Violation>,
     always_objective: bool,
 ) -> Evaluation {
-    let file = design.mount_file("");
+    let file = design.mount_file("", &problem.spec.materials);
     evaluate_file(
         problem,
         origin,
@@ -173,6 +173,64 @@ pub fn latin_hypercube(n: usize, dims: usize, seed: u64) -> Vec<Vec<f64>> {
     points
 }
 
+/// Why a shard's text `I/N` is refused.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ShardError {
+    /// Not of the form `I/N`.
+    #[error("expected I/N, such as 2/8 (got \"{0}\")")]
+    Syntax(String),
+    /// `I` or `N` is not a whole number.
+    #[error("\"{part}\" is not a whole number (in \"{text}\")")]
+    NotANumber {
+        /// The offending part.
+        part: String,
+        /// The whole text.
+        text: String,
+    },
+    /// Not `1 <= I <= N`.
+    #[error("needs 1 <= I <= N (got {index}/{count})")]
+    OutOfRange {
+        /// `I`.
+        index: usize,
+        /// `N`.
+        count: usize,
+    },
+}
+
+impl std::str::FromStr for Shard {
+    type Err = ShardError;
+    fn from_str(s: &str) -> Result<Shard, ShardError> {
+        Shard::parse(s)
+    }
+}
+
+/// Why shard outputs cannot be merged.
+#[derive(Debug, thiserror::Error)]
+pub enum MergeError {
+    /// Nothing to merge.
+    #[error("no shard files given")]
+    NoParts,
+    /// A shard of the study is in none of the files.
+    #[error("shard {shard}/{count} is missing")]
+    Missing {
+        /// The missing shard, 1-based.
+        shard: usize,
+        /// Out of how many.
+        count: usize,
+    },
+    /// The files together do not hold every start once.
+    #[error("the shards do not hold each of the study's {samples} starts exactly once ({records} records)")]
+    NotExactlyOnce {
+        /// The study's number of starts.
+        samples: usize,
+        /// The records the files hold.
+        records: usize,
+    },
+    /// A file's field contradicts the others (the error names the file and the field).
+    #[error(transparent)]
+    File(#[from] Error),
+}
+
 /// A deterministic part of a study: shard `index` (1-based) of `count`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Shard {
@@ -187,19 +245,21 @@ impl Shard {
     pub const WHOLE: Shard = Shard { index: 1, count: 1 };
 
     /// Parses `I/N` with `1 <= I <= N`.
-    pub fn parse(s: &str) -> Result<Shard> {
-        let bad = |reason: String| Error::argument("--shard", reason);
+    pub fn parse(s: &str) -> Result<Shard, ShardError> {
         let (i, n) = s
             .split_once('/')
-            .ok_or_else(|| bad(format!("expected I/N, such as 2/8 (got \"{s}\")")))?;
+            .ok_or_else(|| ShardError::Syntax(s.to_string()))?;
         let parse = |t: &str| {
             t.trim()
                 .parse::<usize>()
-                .map_err(|_| bad(format!("\"{t}\" is not a whole number (in \"{s}\")")))
+                .map_err(|_| ShardError::NotANumber {
+                    part: t.to_string(),
+                    text: s.to_string(),
+                })
         };
         let (index, count) = (parse(i)?, parse(n)?);
         if count == 0 || index == 0 || index > count {
-            return Err(bad(format!("needs 1 <= I <= N (got {index}/{count})")));
+            return Err(ShardError::OutOfRange { index, count });
         }
         Ok(Shard { index, count })
     }
@@ -258,22 +318,23 @@ pub fn evaluate_starts(
 /// Combines shard outputs: the same spec and sample count, each shard once, all shards
 /// present. The result is what one unsharded run writes. `names` label the inputs in
 /// errors.
-pub fn merge(parts: Vec<(String, Candidates)>) -> Result<Candidates> {
+pub fn merge(parts: Vec<(String, Candidates)>) -> Result<Candidates, MergeError> {
     let Some((first_name, first)) = parts.first() else {
-        return Err(Error::argument("merge", "no shard files given"));
+        return Err(MergeError::NoParts);
     };
     let (spec, samples, count) = (first.spec.clone(), first.samples, first.shard_count);
     if count == 0 || count > samples.max(1) {
-        return Err(Error::field(
+        return Err(MergeError::File(Error::field(
             first_name,
             "shard_count",
             format!("must lie in 1..={samples} (the number of starts), got {count}"),
-        ));
+        )));
     }
     let mut seen = vec![None::<String>; count];
     let mut starts = Vec::new();
     for (name, part) in &parts {
-        let refuse = |field: &str, reason: String| Error::field(name, field, reason);
+        let refuse =
+            |field: &str, reason: String| MergeError::File(Error::field(name, field, reason));
         if part.spec != spec {
             return Err(refuse(
                 "spec",
@@ -331,20 +392,17 @@ pub fn merge(parts: Vec<(String, Candidates)>) -> Result<Candidates> {
         starts.extend(part.starts.iter().cloned());
     }
     if let Some(missing) = seen.iter().position(Option::is_none) {
-        return Err(Error::argument(
-            "merge",
-            format!("shard {}/{count} is missing", missing + 1),
-        ));
+        return Err(MergeError::Missing {
+            shard: missing + 1,
+            count,
+        });
     }
     starts.sort_by_key(|(i, _)| *i);
     if starts.len() != samples || starts.iter().enumerate().any(|(k, (i, _))| *i != k) {
-        return Err(Error::argument(
-            "merge",
-            format!(
-                "the shards do not hold each of the study's {samples} starts exactly once ({} records)",
-                starts.len()
-            ),
-        ));
+        return Err(MergeError::NotExactlyOnce {
+            samples,
+            records: starts.len(),
+        });
     }
     Ok(Candidates {
         spec,
@@ -409,22 +467,33 @@ fn refine_one(problem: &DesignProblem, origin: usize, start: &[f64]) -> Option<E
         start: start.to_vec(),
         free: free.clone(),
     };
-    let solver = NelderMead::new(simplex).with_sd_tolerance(1e-6).ok()?;
-    let result = Executor::new(cost, solver)
-        .configure(|s| s.max_iters(problem.search.iterations))
-        .run()
-        .ok()?;
+    let origin_text = format!("refined from start {origin}");
+    let outcome = NelderMead::new(simplex)
+        .with_sd_tolerance(1e-6)
+        .and_then(|solver| {
+            Executor::new(cost, solver)
+                .configure(|s| s.max_iters(problem.search.iterations))
+                .run()
+        });
+    let result = match outcome {
+        Ok(result) => result,
+        Err(e) => {
+            // The start stays in the ranking on its own; this record says why it has no
+            // refinement (it counts as not evaluated, so it cannot win).
+            let mut failed = evaluate_point(problem, origin_text, start.to_vec(), false);
+            failed.objective = None;
+            failed.error = Some(format!("Nelder-Mead failed: {e}"));
+            return Some(failed);
+        }
+    };
+    // No best point only when no iteration ran (a spec with zero iterations): then there is
+    // no refinement to report.
     let best = result.state().get_best_param()?.clone();
     let mut x = start.to_vec();
     for (&i, &v) in free.iter().zip(&best) {
         x[i] = v.clamp(0.0, 1.0);
     }
-    Some(evaluate_point(
-        problem,
-        format!("refined from start {origin}"),
-        x,
-        false,
-    ))
+    Some(evaluate_point(problem, origin_text, x, false))
 }
 
 /// The starts to refine: the best feasible start of each distinct cell count and material

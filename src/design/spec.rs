@@ -21,6 +21,11 @@
 //! ```
 //!
 //! Paths are relative to the spec's folder.
+//!
+//! A spec may define materials of its own under `"materials"`, exactly as a mount file does
+//! (for example a viscoelastic rubber, `based_on: "rubber"` with a relaxation law); the
+//! segments' `materials` lists then name them beside the built-in ones, and every candidate's
+//! mount file carries the definitions.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -30,7 +35,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::material::Material;
 use crate::mount::MAX_CELLS;
-use crate::scene::{read_json, read_mount, MountFile, SceneFile};
+use crate::scene::{read_json, read_mount, MaterialSpec, MountFile, SceneFile};
 
 /// A design spec as written.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -44,6 +49,10 @@ pub struct DesignSpecFile {
     /// Mount files evaluated as candidates beside the search, by label.
     #[serde(default)]
     pub baselines: BTreeMap<String, String>,
+    /// Materials defined by the spec, by name, as in a mount file's `materials`; the
+    /// segments may choose them beside the built-in ones.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub materials: BTreeMap<String, MaterialSpec>,
     /// The number of cells, `[min, max]`.
     pub cells: [usize; 2],
     /// The segments of the cell, engine side first, each with its own variables.
@@ -63,7 +72,7 @@ pub struct DesignSpecFile {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SegmentVariableSpec {
-    /// The materials it may be made of (built-in names).
+    /// The materials it may be made of (built-in names, or the spec's own).
     pub materials: Vec<String>,
     /// Diameter bounds `[min, max]`, m.
     pub diameter_m: [f64; 2],
@@ -313,8 +322,11 @@ impl DesignProblem {
         };
 
         let scene_path = crate::scene::resolve_beside(path, &spec.scene);
-        let (scene_model, scene_text) =
-            crate::load_scene(&scene_path).map_err(|e| e.read_as("scene", path))?;
+        let crate::CheckedScene {
+            model: scene_model,
+            text: scene_text,
+            ..
+        } = crate::load(&scene_path).map_err(|e| e.read_as("scene", path))?;
         let scene: SceneFile = crate::scene::parse_json(&scene_path, &scene_text)?;
         check_mounts_in_line(path, &scene_path, &scene)?;
 
@@ -341,6 +353,21 @@ impl DesignProblem {
         if spec.cell.is_empty() {
             return Err(err("cell", "a cell needs at least one segment".into()));
         }
+        // The spec's own materials, checked as a mount file's are (CSV tables relative to
+        // the spec's folder).
+        let own_materials: BTreeMap<String, Material> = MountFile {
+            description: String::new(),
+            materials: spec.materials.clone(),
+            engine_end: Vec::new(),
+            cell: Vec::new(),
+            cells: 0,
+            receiver_end: Vec::new(),
+        }
+        .resolve_materials(path.parent())
+        .map_err(|e| err(&e.field, e.reason))?
+        .into_iter()
+        .map(|(name, r)| (name, r.material))
+        .collect();
         let mut cell = Vec::new();
         for (i, s) in spec.cell.iter().enumerate() {
             let field = |f: &str| format!("cell[{i}].{f}");
@@ -349,15 +376,26 @@ impl DesignProblem {
             }
             let mut materials = Vec::new();
             for (j, name) in s.materials.iter().enumerate() {
-                let m = Material::builtin(name).ok_or_else(|| {
-                    err(
-                        &format!("cell[{i}].materials[{j}]"),
-                        format!(
-                            "unknown material \"{name}\" (built-in: {})",
-                            Material::BUILTIN_NAMES.join(", ")
-                        ),
-                    )
-                })?;
+                let m = own_materials
+                    .get(name)
+                    .cloned()
+                    .or_else(|| Material::builtin(name))
+                    .ok_or_else(|| {
+                        err(
+                            &format!("cell[{i}].materials[{j}]"),
+                            format!(
+                                "unknown material \"{name}\" (built-in: {}{})",
+                                Material::BUILTIN_NAMES.join(", "),
+                                if own_materials.is_empty() {
+                                    String::new()
+                                } else {
+                                    let names: Vec<&str> =
+                                        own_materials.keys().map(String::as_str).collect();
+                                    format!("; the spec's own: {}", names.join(", "))
+                                }
+                            ),
+                        )
+                    })?;
                 materials.push(m);
             }
             cell.push(SegmentVariable {

@@ -36,10 +36,12 @@
 //! exponential branch update is unconditionally stable, and its stiffness over a step never
 //! exceeds the glassy one.
 
+mod equilibrium;
 mod steady;
 
 use nalgebra::{DMatrix, DVector, Matrix3, RowVector6, SymmetricEigen, Vector3};
 
+pub use equilibrium::{BodyRest, RestState};
 pub use steady::{OrderResponse, SteadyPoint};
 
 use crate::error::{Error, Result};
@@ -96,7 +98,8 @@ pub struct LinearModel {
     pub damping: DMatrix<f64>,
     /// Stiffness matrix, N/m.
     pub stiffness: DMatrix<f64>,
-    /// Gravity load, N.
+    /// The static load: gravity, N, and on the engine's rotations the mean crank torques'
+    /// reaction at the start of the run, N m.
     pub gravity_load: DVector<f64>,
     /// The body-only part of mass, damping and stiffness (lateral and ground springs, no
     /// chains), for the condensed steady solve.
@@ -110,6 +113,43 @@ pub struct LinearModel {
     /// The stiffness matrix with every viscoelastic spring at its glassy stiffness, N/m (the
     /// stable steps are computed on it).
     pub glassy_stiffness: DMatrix<f64>,
+    /// The engine's rotation from its reference orientation in the state linearised about
+    /// (None: the reference itself); the rotor forces and their points turn with it.
+    engine_rotation: Option<Matrix3<f64>>,
+}
+
+/// Where a body sits in the state a linear model is assembled about: the reference (`None`)
+/// or a state at rest.
+#[derive(Clone, Copy)]
+struct Frame<'a> {
+    body: &'a crate::model::Body,
+    rotation: Option<Matrix3<f64>>,
+}
+
+impl Frame<'_> {
+    /// The lever `r = P - COM` of a body-frame point, world.
+    fn lever(&self, local_m: &Vector3<f64>) -> Vector3<f64> {
+        match &self.rotation {
+            None => self.body.world_point(local_m) - self.body.world_com(),
+            Some(r) => r * (local_m - self.body.center_of_mass_m),
+        }
+    }
+
+    /// A body-frame vector in world axes.
+    fn turned(&self, local: &Vector3<f64>) -> Vector3<f64> {
+        match &self.rotation {
+            None => *local,
+            Some(r) => r * local,
+        }
+    }
+
+    /// The inertia about the centre of mass, world axes.
+    fn inertia(&self) -> Matrix3<f64> {
+        match &self.rotation {
+            None => self.body.inertia_kg_m2,
+            Some(r) => r * self.body.inertia_kg_m2 * r.transpose(),
+        }
+    }
 }
 
 /// A viscoelastic chain spring of the linear model: where its ends sit in `q` and its law.
@@ -139,6 +179,15 @@ impl LinearModel {
             }
         }
     }
+}
+
+/// A static force on a body: which body (the index of its first DOF, 0 or 6), the lever of
+/// its point from the centre of mass and the force, world.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct StaticLoad {
+    pub body: usize,
+    pub lever_m: Vector3<f64>,
+    pub force_n: Vector3<f64>,
 }
 
 /// The map of a body point's displacement along `n`: `[n, r x n]`.
@@ -177,8 +226,34 @@ pub fn normal_pair(d: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
 }
 
 impl LinearModel {
-    /// Assembles the model's matrices.
+    /// Assembles the model's matrices about its unloaded reference, with the geometric
+    /// stiffness of the linear static equilibrium's preload.
     pub fn assemble(model: &Model) -> LinearModel {
+        let mut linear = Self::assemble_at(model, None);
+        linear.add_preload_stiffness(model);
+        linear.finish_glassy();
+        linear
+    }
+
+    /// Assembles the model's matrices about the state at rest `rest` (its static balance,
+    /// [`RestState::solve`]): the levers, the inertia and the rotor forces of the bodies as
+    /// they sit there, and the geometric stiffness of the static forces there (lateral
+    /// springs included). The DOFs are displacements from `rest`.
+    pub fn about(model: &Model, rest: &RestState) -> LinearModel {
+        let mut linear = Self::assemble_at(model, Some(rest));
+        let loads = equilibrium::static_loads(model, rest);
+        linear.add_geometric_stiffness(&loads);
+        linear.finish_glassy();
+        linear
+    }
+
+    /// The matrices without the geometric stiffness, about the reference or `rest`.
+    fn assemble_at(model: &Model, rest: Option<&RestState>) -> LinearModel {
+        let rotation = |b: &equilibrium::BodyRest| b.rotation.to_rotation_matrix().into_inner();
+        let engine_frame = Frame {
+            body: &model.engine,
+            rotation: rest.map(|r| rotation(&r.engine)),
+        };
         let receiver_body = matches!(model.receiver, Receiver::Body { .. });
         let nb = if receiver_body { 12 } else { 6 };
         let mut chain_start = Vec::new();
@@ -203,26 +278,34 @@ impl LinearModel {
         let mut body_damping = DMatrix::zeros(nb, nb);
         let g = model.gravity_m_s2;
 
-        let put_body =
-            |m: &mut DMatrix<f64>, gl: &mut DVector<f64>, start: usize, b: &crate::model::Body| {
-                for i in 0..3 {
-                    m[(start + i, start + i)] = b.mass_kg;
-                    gl[start + i] = b.mass_kg * g[i];
+        let put_body = |m: &mut DMatrix<f64>, gl: &mut DVector<f64>, start: usize, f: &Frame| {
+            let inertia = f.inertia();
+            for i in 0..3 {
+                m[(start + i, start + i)] = f.body.mass_kg;
+                gl[start + i] = f.body.mass_kg * g[i];
+            }
+            for i in 0..3 {
+                for j in 0..3 {
+                    m[(start + 3 + i, start + 3 + j)] = inertia[(i, j)];
                 }
-                for i in 0..3 {
-                    for j in 0..3 {
-                        m[(start + 3 + i, start + 3 + j)] = b.inertia_kg_m2[(i, j)];
-                    }
-                }
-            };
-        put_body(&mut mass, &mut gravity, 0, &model.engine);
-        let engine_com = model.engine.world_com();
-        let receiver_com = match &model.receiver {
+            }
+        };
+        put_body(&mut mass, &mut gravity, 0, &engine_frame);
+        // The mean crank torques' reaction, turned with the engine, rolls it to its working
+        // point.
+        let mean_torque = engine_frame.turned(&model.static_engine_torque_n_m());
+        for i in 0..3 {
+            gravity[3 + i] += mean_torque[i];
+        }
+        let receiver_frame = match &model.receiver {
             Receiver::Body { body, ground } => {
-                put_body(&mut mass, &mut gravity, 6, body);
-                let com = body.world_com();
+                let frame = Frame {
+                    body,
+                    rotation: rest.and_then(|r| r.receiver.as_ref()).map(rotation),
+                };
+                put_body(&mut mass, &mut gravity, 6, &frame);
                 for gs in ground {
-                    let lever = body.world_point(&gs.point_m) - com;
+                    let lever = frame.lever(&gs.point_m);
                     for axis in 0..3 {
                         let mut e = Vector3::zeros();
                         e[axis] = 1.0;
@@ -231,7 +314,7 @@ impl LinearModel {
                         add_spring(&mut body_damping, &row, &vec![], gs.damping_n_s_m[axis]);
                     }
                 }
-                Some(com)
+                Some(frame)
             }
             Receiver::Fixed => None,
         };
@@ -240,18 +323,18 @@ impl LinearModel {
         let mut viscoelastic = Vec::new();
         for (mi, m) in model.mounts.iter().enumerate() {
             let d = m.direction.into_inner();
-            let engine_lever = model.engine.world_point(&m.engine_point_m) - engine_com;
+            let engine_lever = engine_frame.lever(&m.engine_point_m);
             let engine_axial = axial_row(&d, &engine_lever);
-            let receiver_lever = match receiver_com {
-                Some(c) => model.receiver_world_point(m) - c,
+            let receiver_lever = match &receiver_frame {
+                Some(f) => f.lever(&m.receiver_point_m),
                 None => Vector3::zeros(),
             };
-            let receiver_axial = receiver_com.map(|_| axial_row(&d, &receiver_lever));
+            let receiver_axial = receiver_frame.map(|_| axial_row(&d, &receiver_lever));
             // Lateral springs: two springs normal to d between the attachment points.
             let (p1, p2) = normal_pair(&d);
             for p in [p1, p2] {
                 let top = offset_row(&axial_row(&p, &engine_lever), 0);
-                let bottom = match receiver_com {
+                let bottom = match receiver_frame {
                     Some(_) => offset_row(&axial_row(&p, &receiver_lever), 6),
                     None => vec![],
                 };
@@ -308,7 +391,7 @@ impl LinearModel {
             }
         }
         let glassy_stiffness = stiffness.clone();
-        let mut linear = LinearModel {
+        LinearModel {
             dofs,
             mass,
             damping,
@@ -320,15 +403,18 @@ impl LinearModel {
             mounts: maps,
             viscoelastic,
             glassy_stiffness,
-        };
-        linear.add_preload_stiffness(model);
-        let mut glassy = linear.stiffness.clone();
-        for v in &linear.viscoelastic {
+            engine_rotation: engine_frame.rotation,
+        }
+    }
+
+    /// Sets [`LinearModel::glassy_stiffness`] from the finished stiffness.
+    fn finish_glassy(&mut self) {
+        let mut glassy = self.stiffness.clone();
+        for v in &self.viscoelastic {
             let extra = v.law.glassy_modulus_pa() - v.law.relaxed_modulus_pa;
             add_spring(&mut glassy, &v.top, &v.bottom, extra);
         }
-        linear.glassy_stiffness = glassy;
-        linear
+        self.glassy_stiffness = glassy;
     }
 
     /// Adds the geometric stiffness of the static preload. A force `f` fixed in direction,
@@ -341,15 +427,7 @@ impl LinearModel {
         let Ok(q) = self.static_equilibrium() else {
             return;
         };
-        let mut geometric = DMatrix::<f64>::zeros(self.dofs.bodies(), self.dofs.bodies());
-        let mut add = |at: usize, lever: &Vector3<f64>, f: &Vector3<f64>| {
-            let k = -(skew(f) * skew(lever));
-            for i in 0..3 {
-                for j in 0..3 {
-                    geometric[(at + 3 + i, at + 3 + j)] += k[(i, j)];
-                }
-            }
-        };
+        let mut loads = Vec::new();
         for (mi, (m, maps)) in model.mounts.iter().zip(&self.mounts).enumerate() {
             let d = m.direction.into_inner();
             let n = m.chain.node_masses_kg().len();
@@ -368,9 +446,17 @@ impl LinearModel {
             let springs = m.chain.springs();
             let top = springs[0].stiffness_n_m * (node(0) - node(1));
             let bottom = springs[n - 2].stiffness_n_m * (node(n - 2) - node(n - 1));
-            add(0, &maps.engine_lever_m, &(-d * top));
+            loads.push(StaticLoad {
+                body: 0,
+                lever_m: maps.engine_lever_m,
+                force_n: -d * top,
+            });
             if maps.receiver_axial.is_some() {
-                add(6, &maps.receiver_lever_m, &(d * bottom));
+                loads.push(StaticLoad {
+                    body: 6,
+                    lever_m: maps.receiver_lever_m,
+                    force_n: d * bottom,
+                });
             }
         }
         if let Receiver::Body { body, ground } = &model.receiver {
@@ -381,7 +467,26 @@ impl LinearModel {
                 let theta = Vector3::new(q[9], q[10], q[11]);
                 let displacement = x + theta.cross(&lever);
                 let f = -displacement.component_mul(&g.stiffness_n_m);
-                add(6, &lever, &f);
+                loads.push(StaticLoad {
+                    body: 6,
+                    lever_m: lever,
+                    force_n: f,
+                });
+            }
+        }
+        self.add_geometric_stiffness(&loads);
+    }
+
+    /// Adds the geometric stiffness `-[f]x [r]x` of each static load (symmetrised) to the
+    /// rotation blocks.
+    fn add_geometric_stiffness(&mut self, loads: &[StaticLoad]) {
+        let mut geometric = DMatrix::<f64>::zeros(self.dofs.bodies(), self.dofs.bodies());
+        for load in loads {
+            let k = -(skew(&load.force_n) * skew(&load.lever_m));
+            for i in 0..3 {
+                for j in 0..3 {
+                    geometric[(load.body + 3 + i, load.body + 3 + j)] += k[(i, j)];
+                }
             }
         }
         let sym = (&geometric + geometric.transpose()) * 0.5;

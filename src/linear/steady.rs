@@ -50,11 +50,7 @@ impl SteadyPoint {
 
     /// The RMS over all mounts: `sqrt(mean_i rms_i^2)`, m/s^2.
     pub fn overall_transmitted_rms_m_s2(&self, mounts: usize) -> f64 {
-        ((0..mounts)
-            .map(|i| self.transmitted_rms_m_s2(i).powi(2))
-            .sum::<f64>()
-            / mounts as f64)
-            .sqrt()
+        crate::metrics::rms_over_mounts((0..mounts).map(|i| self.transmitted_rms_m_s2(i).powi(2)))
     }
 
     /// The engine's centre-of-mass acceleration RMS (vector magnitude), m/s^2.
@@ -95,16 +91,33 @@ fn inner_chain_matrix(mount: &MountModel, omega: f64) -> TransferMatrix {
 }
 
 impl LinearModel {
-    /// The generalised force on the body DOFs of the rotors of one order at crank speed
-    /// `omega_rad_s`: `[F; r x F]` on the engine.
+    /// The generalised force on the body DOFs of the rotors and torques of one order at crank
+    /// speed `omega_rad_s`: `[F; r x F + M]` on the engine (`M` the torques' block moment), all
+    /// turned with the engine in the state linearised about.
     pub fn excitation(&self, model: &Model, order: f64, omega_rad_s: f64) -> DVector<Complex64> {
         let mut f = DVector::zeros(self.dofs.bodies());
         for r in model.rotors.iter().filter(|r| r.order == order) {
-            let force = r.force_phasor(omega_rad_s, model.speed.theta0_rad());
-            let lever = (r.point_m - model.engine.center_of_mass_m).map(|x| Complex64::new(x, 0.0));
+            let mut force = r.force_phasor(omega_rad_s, model.speed.theta0_rad());
+            let mut lever = r.point_m - model.engine.center_of_mass_m;
+            if let Some(turn) = &self.engine_rotation {
+                let c = turn.map(|x| Complex64::new(x, 0.0));
+                force = c * force;
+                lever = turn * lever;
+            }
+            let lever = lever.map(|x| Complex64::new(x, 0.0));
             let moment = lever.cross(&force);
             for i in 0..3 {
                 f[i] += force[i];
+                f[3 + i] += moment[i];
+            }
+        }
+        let rpm = omega_rad_s * 60.0 / std::f64::consts::TAU;
+        for t in &model.torques {
+            let mut moment = t.block_moment_phasor(order, rpm, model.speed.theta0_rad());
+            if let Some(turn) = &self.engine_rotation {
+                moment = turn.map(|x| Complex64::new(x, 0.0)) * moment;
+            }
+            for i in 0..3 {
                 f[3 + i] += moment[i];
             }
         }

@@ -5,97 +5,89 @@
 //!   crank angle, `A_n = 2 sum w_k a_k e^(-i n theta_k) / sum w_k` (Hann weights `w` over the
 //!   samples considered): at constant speed this is the DFT at `n` times the crank frequency,
 //!   in a run-up it follows the order as the speed changes. Its RMS is `|A_n| / sqrt 2`.
-//! - **Octave bands.** The mean square of the window's spectrum (FFT, Parseval) summed over
-//!   each octave `[f_c / sqrt 2, f_c sqrt 2)`, as an RMS per band.
+//! - **Octave and one-third-octave bands** (IEC 61260-1, see [`super::bands`]): the mean
+//!   square of the window's spectrum (FFT, Parseval) in each band, the bins that straddle an
+//!   edge shared in proportion, as an RMS and a level in dB re 1e-6 m/s^2 per band.
 //! - **rpm bands.** Samples grouped by the crank speed into bands of a chosen width; in each,
 //!   the RMS and the order RMS.
 //!
-//! Every figure is an RMS over all mounts, `sqrt(mean_i x_i^2)`.
+//! Every figure is an RMS over all mounts, `sqrt(mean_i x_i^2)` ([`rms_over_mounts`]).
 
 use num_complex::Complex64;
-use rustfft::FftPlanner;
 use serde::Serialize;
 
-use super::MetricsRecorder;
+use super::bands::{
+    band_mean_squares, bands_within, mean_square_spectrum, spectrum_top_hz, BandFraction,
+    FrequencyBand,
+};
+use super::{acceleration_level_db, hann_window, rms_over_mounts, MetricsRecorder};
 
 /// The RMS of order `order` in samples `indices` of every mount, over all mounts, m/s^2.
 pub fn order_rms(m: &MetricsRecorder, order: f64, indices: &[usize]) -> f64 {
     if indices.is_empty() {
         return 0.0;
     }
-    let n = indices.len();
-    let weights: Vec<f64> = (0..n)
-        .map(|j| 0.5 * (1.0 - (std::f64::consts::TAU * (j as f64 + 0.5) / n as f64).cos()))
-        .collect();
+    let weights = hann_window(indices.len());
     let total: f64 = weights.iter().sum();
-    let mounts = m.transmitted_m_s2.len().max(1);
-    let mean_square: f64 = m
-        .transmitted_m_s2
-        .iter()
-        .map(|a| {
-            let amplitude: Complex64 = indices
-                .iter()
-                .zip(&weights)
-                .map(|(&k, w)| Complex64::from_polar(a[k] * w, -order * m.crank_angle_rad[k]))
-                .sum::<Complex64>()
-                * (2.0 / total);
-            0.5 * amplitude.norm_sqr()
-        })
-        .sum::<f64>()
-        / mounts as f64;
-    mean_square.sqrt()
+    rms_over_mounts(m.transmitted_m_s2.iter().map(|a| {
+        let amplitude: Complex64 = indices
+            .iter()
+            .zip(&weights)
+            .map(|(&k, w)| Complex64::from_polar(a[k] * w, -order * m.crank_angle_rad[k]))
+            .sum::<Complex64>()
+            * (2.0 / total);
+        0.5 * amplitude.norm_sqr()
+    }))
 }
 
-/// One octave band.
+/// The transmitted acceleration in one band: its RMS over all mounts and its level.
 #[derive(Debug, Clone, Serialize, PartialEq)]
-pub struct OctaveBand {
-    /// Centre frequency, Hz.
-    pub center_hz: f64,
+pub struct BandLevel {
+    /// The band: number, nominal and exact mid-band frequency, edges.
+    #[serde(flatten)]
+    pub band: FrequencyBand,
     /// RMS over all mounts of the transmitted acceleration in the band, m/s^2.
     pub rms_m_s2: f64,
+    /// Its level, dB re 1e-6 m/s^2.
+    pub level_db: f64,
 }
 
-/// The octave-band RMS of the window (centres 16 Hz to 4 kHz, those below the Nyquist
-/// frequency).
-pub fn octave_bands(m: &MetricsRecorder) -> Vec<OctaveBand> {
+/// The lowest band edge reported, Hz: the bands start with the 16 Hz octave (11.2 to
+/// 22.4 Hz) and the 12.5 Hz one-third octave (11.2 to 14.1 Hz), just below the lowest
+/// engine order of the standard scene (order 1 at 1000 rpm, 16.7 Hz).
+pub const LOWEST_BAND_EDGE_HZ: f64 = 11.0;
+
+/// The band RMS of the window's transmitted acceleration, over all mounts, in the bands of
+/// `fraction` from [`LOWEST_BAND_EDGE_HZ`] up to the top of the spectrum (bins shared at the
+/// edges as [`band_mean_squares`] states).
+pub fn band_levels(m: &MetricsRecorder, fraction: BandFraction) -> Vec<BandLevel> {
     let n = m.times_s.len();
     if n < 4 {
         return Vec::new();
     }
     let dt = m.times_s[1] - m.times_s[0];
-    let nyquist = 0.5 / dt;
-    let mut planner = FftPlanner::new();
-    let fft = planner.plan_fft_forward(n);
-    let centers: Vec<f64> = [
-        16.0, 31.5, 63.0, 125.0, 250.0, 500.0, 1000.0, 2000.0, 4000.0,
-    ]
-    .into_iter()
-    .filter(|c| c * std::f64::consts::SQRT_2 <= nyquist)
-    .collect();
-    let mut band_ms = vec![0.0; centers.len()];
-    let mounts = m.transmitted_m_s2.len().max(1);
-    let mut buffer: Vec<Complex64> = Vec::with_capacity(n);
-    for a in &m.transmitted_m_s2 {
-        buffer.clear();
-        buffer.extend(a.iter().map(|x| Complex64::new(*x, 0.0)));
-        fft.process(&mut buffer);
-        // Parseval: mean(x^2) = sum_k |X_k|^2 / N^2; positive frequencies count twice.
-        for (k, x) in buffer.iter().enumerate().take(n.div_ceil(2)).skip(1) {
-            let f = k as f64 / (n as f64 * dt);
-            let ms = 2.0 * x.norm_sqr() / (n as f64 * n as f64);
-            for (c, b) in centers.iter().zip(band_ms.iter_mut()) {
-                if f >= c / std::f64::consts::SQRT_2 && f < c * std::f64::consts::SQRT_2 {
-                    *b += ms / mounts as f64;
-                }
+    let bin_width_hz = 1.0 / (n as f64 * dt);
+    let bins = n / 2 + 1;
+    let bands = bands_within(
+        fraction,
+        LOWEST_BAND_EDGE_HZ.max(0.5 * bin_width_hz),
+        spectrum_top_hz(bins, bin_width_hz),
+    );
+    let per_mount: Vec<Vec<f64>> = m
+        .transmitted_m_s2
+        .iter()
+        .map(|a| band_mean_squares(&mean_square_spectrum(a), bin_width_hz, &bands))
+        .collect();
+    bands
+        .iter()
+        .enumerate()
+        .map(|(i, band)| {
+            let rms = rms_over_mounts(per_mount.iter().map(|ms| ms[i]));
+            BandLevel {
+                band: *band,
+                rms_m_s2: rms,
+                level_db: acceleration_level_db(rms),
             }
-        }
-    }
-    centers
-        .into_iter()
-        .zip(band_ms)
-        .map(|(center_hz, ms)| OctaveBand {
-            center_hz,
-            rms_m_s2: ms.sqrt(),
         })
         .collect()
 }
@@ -111,6 +103,8 @@ pub struct RpmBand {
     pub samples: usize,
     /// RMS over all mounts, m/s^2.
     pub rms_m_s2: f64,
+    /// Its level, dB re 1e-6 m/s^2.
+    pub level_db: f64,
     /// The RMS of each order, in the order of `orders`.
     pub order_rms_m_s2: Vec<f64>,
 }
@@ -125,7 +119,6 @@ pub fn rpm_bands(m: &MetricsRecorder, width_rpm: f64, orders: &[f64]) -> Vec<Rpm
     }
     let first = (lowest / width_rpm).floor() as i64;
     let last = (highest / width_rpm).floor() as i64;
-    let mounts = m.transmitted_m_s2.len().max(1);
     (first..=last)
         .filter_map(|b| {
             let lo = b as f64 * width_rpm;
@@ -136,17 +129,17 @@ pub fn rpm_bands(m: &MetricsRecorder, width_rpm: f64, orders: &[f64]) -> Vec<Rpm
             if idx.len() < 100 {
                 return None;
             }
-            let ms: f64 = m
-                .transmitted_m_s2
-                .iter()
-                .map(|a| idx.iter().map(|&k| a[k] * a[k]).sum::<f64>() / idx.len() as f64)
-                .sum::<f64>()
-                / mounts as f64;
+            let rms = rms_over_mounts(
+                m.transmitted_m_s2
+                    .iter()
+                    .map(|a| idx.iter().map(|&k| a[k] * a[k]).sum::<f64>() / idx.len() as f64),
+            );
             Some(RpmBand {
                 lower_rpm: lo,
                 upper_rpm: hi,
                 samples: idx.len(),
-                rms_m_s2: ms.sqrt(),
+                rms_m_s2: rms,
+                level_db: acceleration_level_db(rms),
                 order_rms_m_s2: orders.iter().map(|&o| order_rms(m, o, &idx)).collect(),
             })
         })
@@ -179,25 +172,54 @@ mod tests {
         m
     }
 
+    /// A sine on a bin inside the 125 Hz octave has RMS A / sqrt 2 there and nothing in the
+    /// other bands; a sine on the bin that straddles the 88.4 Hz edge (between the 63 and
+    /// 125 Hz octaves) is shared between them in proportion, counted once in all.
     #[test]
     fn octave_band_of_a_sine() {
         let m = record(
             |t, _| 3.0 * (std::f64::consts::TAU * 100.0 * t).sin(),
             |_| 3000.0,
         );
-        let bands = octave_bands(&m);
-        let b125 = bands.iter().find(|b| b.center_hz == 125.0).expect("band");
+        let bands = band_levels(&m, BandFraction::Octave);
+        assert_eq!(bands[0].band.nominal_hz, 16.0);
+        let b125 = bands
+            .iter()
+            .find(|b| b.band.nominal_hz == 125.0)
+            .expect("band");
         assert!(
             (b125.rms_m_s2 - 3.0 / 2f64.sqrt()).abs() < 1e-9,
             "{}",
             b125.rms_m_s2
         );
+        assert!((b125.level_db - 20.0 * (3.0 / 2f64.sqrt() / 1e-6).log10()).abs() < 1e-9);
         let others: f64 = bands
             .iter()
-            .filter(|b| b.center_hz != 125.0)
+            .filter(|b| b.band.nominal_hz != 125.0)
             .map(|b| b.rms_m_s2)
             .sum();
         assert!(others < 1e-9, "{others}");
+
+        // 2 s at 10 kHz: bins 0.5 Hz apart; the edge 1000 G^(-3.5) = 89.125 Hz lies in the
+        // bin at 89.0 Hz, [88.75, 89.25): 0.75 of it below the edge, 0.25 above.
+        let edge = FrequencyBand::new(BandFraction::Octave, -3).lower_hz;
+        let bin_hz = (edge * 2.0).round() / 2.0;
+        let below = (edge - (bin_hz - 0.25)) / 0.5;
+        let m = record(
+            |t, _| 2.0 * (std::f64::consts::TAU * bin_hz * t).cos(),
+            |_| 3000.0,
+        );
+        let bands = band_levels(&m, BandFraction::Octave);
+        let ms = |nominal: f64| {
+            bands
+                .iter()
+                .find(|b| b.band.nominal_hz == nominal)
+                .expect("band")
+                .rms_m_s2
+                .powi(2)
+        };
+        assert!((ms(63.0) - 2.0 * below).abs() < 1e-12, "{}", ms(63.0));
+        assert!((ms(125.0) - 2.0 * (1.0 - below)).abs() < 1e-12);
     }
 
     #[test]

@@ -2,10 +2,17 @@
 //! bottom point along its axis, its RMS over the metric window per mount and over all
 //! mounts (`sqrt(mean_i rms_i^2)`), its peak, the dynamic bottom-force RMS, the engine's
 //! acceleration RMS, and harmonic amplitudes by DFT over a whole number of periods.
+//!
+//! One meaning, one function: every RMS over mounts is [`rms_over_mounts`], every Hann
+//! window [`hann_window`], every acceleration level [`acceleration_level_db`].
 
 mod analysis;
+pub mod bands;
+pub mod campbell;
+pub mod orders;
 
-pub use analysis::{octave_bands, order_rms, rpm_bands, OctaveBand, RpmBand};
+pub use analysis::{band_levels, order_rms, rpm_bands, BandLevel, RpmBand, LOWEST_BAND_EDGE_HZ};
+pub use bands::{BandFraction, FrequencyBand};
 
 use num_complex::Complex64;
 use serde::Serialize;
@@ -89,6 +96,36 @@ pub struct MetricsRecorder {
     warnings: Vec<String>,
 }
 
+/// The reference of acceleration levels, m/s^2 (ISO 1683).
+pub const ACCELERATION_REFERENCE_M_S2: f64 = 1e-6;
+
+/// The level of an acceleration RMS, dB re 1e-6 m/s^2 (ISO 1683): `20 log10(a / 1e-6)`.
+pub fn acceleration_level_db(rms_m_s2: f64) -> f64 {
+    20.0 * (rms_m_s2 / ACCELERATION_REFERENCE_M_S2).log10()
+}
+
+/// The RMS over all mounts of quantities whose per-mount mean squares are given:
+/// `sqrt(mean_i ms_i)` (docs/physics.md, section 5); 0 without mounts.
+pub fn rms_over_mounts(mean_squares: impl IntoIterator<Item = f64>) -> f64 {
+    let (sum, count) = mean_squares
+        .into_iter()
+        .fold((0.0, 0usize), |(s, c), ms| (s + ms, c + 1));
+    if count == 0 {
+        0.0
+    } else {
+        (sum / count as f64).sqrt()
+    }
+}
+
+/// The Hann weights of `n` samples, `w_j = (1 - cos(2 pi (j + 1/2) / n)) / 2`: symmetric about
+/// the middle of the samples (`w_j = w_(n-1-j)`), and periodic in `n`, so that over a whole
+/// number of periods of a harmonic the weighted DFT keeps its amplitude exact.
+pub fn hann_window(n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|j| 0.5 * (1.0 - (std::f64::consts::TAU * (j as f64 + 0.5) / n as f64).cos()))
+        .collect()
+}
+
 /// `sqrt(mean(x^2))`.
 pub fn rms(x: &[f64]) -> f64 {
     if x.is_empty() {
@@ -115,11 +152,11 @@ pub fn harmonic(times_s: &[f64], values: &[f64], frequency_hz: f64, period_s: f6
     }
     let start = values.len() - n;
     let w = std::f64::consts::TAU * frequency_hz;
-    let window =
-        |k: usize| 0.5 * (1.0 - (std::f64::consts::TAU * (k - start) as f64 / n as f64).cos());
-    let weight: f64 = (start..values.len()).map(window).sum();
+    let window = hann_window(n);
+    let weight: f64 = window.iter().sum();
     let sum: Complex64 = (start..values.len())
-        .map(|k| Complex64::from_polar(values[k] * window(k), -w * times_s[k]))
+        .zip(&window)
+        .map(|(k, wk)| Complex64::from_polar(values[k] * wk, -w * times_s[k]))
         .sum();
     sum * (2.0 / weight)
 }
@@ -163,16 +200,7 @@ impl MetricsRecorder {
                 }
             })
             .collect();
-        let overall = if mounts.is_empty() {
-            0.0
-        } else {
-            (mounts
-                .iter()
-                .map(|m| m.transmitted_rms_m_s2.powi(2))
-                .sum::<f64>()
-                / mounts.len() as f64)
-                .sqrt()
-        };
+        let overall = rms_over_mounts(mounts.iter().map(|m| m.transmitted_rms_m_s2.powi(2)));
         RunSummary {
             transmitted_rms_m_s2: overall,
             mounts,

@@ -118,286 +118,36 @@ impl Ctx<'_> {
 
 impl Model {
     /// Converts a scene read from `path` into the checked model. Mount files are resolved
-    /// relative to the scene's folder.
+    /// relative to the scene's folder. The checks run in the order of the parts: gravity,
+    /// the rotors and speed ([`rotors_and_speed`]), the bodies as given ([`body`]), the mounts
+    /// ([`mounts`]), the bodies with the chain end masses bolted on ([`loaded_bodies`]), and
+    /// the time settings ([`time_settings`]).
     pub fn from_scene(scene: &SceneFile, path: &Path) -> Result<Model> {
         let ctx = Ctx { path };
         let mut warnings = Vec::new();
         let gravity = ctx.finite3("gravity_m_s2", scene.gravity_m_s2)?;
-
-        // Rotors and speed.
-        let rotors = scene
-            .rotors
-            .iter()
-            .enumerate()
-            .map(|(i, r)| rotor(&ctx, i, r))
-            .collect::<Result<Vec<_>>>()?;
-        let speed = speed_profile(&ctx, &scene.speed, scene.initial_crank_angle_deg)?;
-        if rotors.is_empty() && speed.max_omega_rad_s() > 0.0 {
-            warnings.push(format!(
-                "{}: rotors: the list is empty, so the speed profile drives nothing",
-                path.display()
-            ));
-        }
-
-        // Mounts (their chains' end masses go to the bodies).
+        let (rotors, speed) = rotors_and_speed(&ctx, scene, &mut warnings)?;
+        let torques = super::torque::torques_of(path, &scene.torques)?;
+        let max_excitation_hz = super::max_excitation_hz(&rotors, &torques, &speed);
         let engine_raw = body(&ctx, "engine", &scene.engine)?;
-        let receiver_points = match &scene.receiver {
-            ReceiverSpec::Fixed { points_m } => points_m.clone(),
-            ReceiverSpec::Body(b) => b.points_m.clone(),
-        };
         let receiver_raw = match &scene.receiver {
             ReceiverSpec::Fixed { .. } => None,
             ReceiverSpec::Body(b) => Some(body(&ctx, "receiver.body", b)?),
         };
-        if scene.mounts.is_empty() {
-            return Err(ctx.err("mounts", "a scene needs at least one mount"));
-        }
-        let mut mounts = Vec::new();
-        let mut chain_nodes_in_scene = 0usize;
-        for (i, spec) in scene.mounts.iter().enumerate() {
-            let field = |f: &str| format!("mounts[{i}].{f}");
-            let mount_file = match (&spec.mount_file, &spec.mount) {
-                (Some(file), None) => {
-                    let mount_path = crate::scene::resolve_beside(path, file);
-                    if same_file(&mount_path, path) {
-                        return Err(ctx.err(
-                            field("mount_file"),
-                            "is the scene file itself (a cyclic include)",
-                        ));
-                    }
-                    if !mount_path.is_file() {
-                        return Err(ctx.err(
-                            field("mount_file"),
-                            format!("no mount file at {}", mount_path.display()),
-                        ));
-                    }
-                    let parsed: MountFile = read_json(&mount_path)
-                        .map_err(|e| e.read_as(&field("mount_file"), path))?;
-                    (parsed, Some(mount_path))
-                }
-                (None, Some(inline)) => (inline.clone(), None),
-                (Some(_), Some(_)) => {
-                    return Err(ctx.err(
-                        format!("mounts[{i}]"),
-                        "gives both mount_file and mount: give exactly one",
-                    ))
-                }
-                (None, None) => {
-                    return Err(ctx.err(
-                        format!("mounts[{i}]"),
-                        "gives neither mount_file nor mount: give exactly one",
-                    ))
-                }
-            };
-            let (file, mount_path) = mount_file;
-            let folder = match &mount_path {
-                Some(p) => p.parent().map(Path::to_path_buf),
-                None => path.parent().map(Path::to_path_buf),
-            };
-            let mount = file
-                .to_mount_in(&spec.name, folder.as_deref())
-                .map_err(|e| match &mount_path {
-                    Some(p) => {
-                        Error::field(p, e.field, e.reason).read_as(&field("mount_file"), path)
-                    }
-                    None => ctx.err(field(&format!("mount.{}", e.field)), e.reason),
-                })?;
-            let segments = mount
-                .cell()
-                .len()
-                .saturating_mul(mount.cells())
-                .saturating_add(mount.engine_end().len())
-                .saturating_add(mount.receiver_end().len());
-            if segments > MAX_SEGMENTS {
-                let blame = match &mount_path {
-                    Some(_) => field("mount_file"),
-                    None => field("mount.cells"),
-                };
-                return Err(ctx.err(
-                    blame,
-                    format!(
-                        "{} cells of {} segments make {} segments; a mount in a scene has at most {MAX_SEGMENTS}",
-                        mount.cells(),
-                        mount.cell().len(),
-                        fmt_count(segments)
-                    ),
-                ));
-            }
-            let lumping = lumping(&ctx, i, &spec.lumping, &mount)?;
-            let nodes = chain_nodes(&mount, &lumping);
-            chain_nodes_in_scene = chain_nodes_in_scene.saturating_add(nodes);
-            if chain_nodes_in_scene > MAX_CHAIN_NODES {
-                let blame = if spec.lumping.f_max_hz.is_some() {
-                    field("lumping.f_max_hz")
-                } else {
-                    field("lumping")
-                };
-                return Err(ctx.err(
-                    blame,
-                    format!(
-                        "this mount's chain has {} nodes, {} with the mounts before it; a scene holds at most {MAX_CHAIN_NODES} (its linear model is dense): use fewer elements",
-                        fmt_count(nodes),
-                        fmt_count(chain_nodes_in_scene)
-                    ),
-                ));
-            }
-            let chain = LumpedChain::of_mount(&mount, &lumping)
-                .map_err(|e| ctx.err(field(&format!("lumping.{}", e.field)), e.reason))?;
-            check_chain(&ctx, &field("mount"), &chain)?;
-            if let Some(f) = spec.lumping.f_max_hz {
-                let f_exc = max_excitation_hz(&rotors, &speed);
-                if f < f_exc {
-                    warnings.push(format!(
-                        "{}: {}: {f} Hz is below the highest excitation frequency {f_exc:.1} Hz",
-                        path.display(),
-                        field("lumping.f_max_hz")
-                    ));
-                }
-            }
-            let lateral =
-                ctx.non_negative(&field("lateral_stiffness_n_m"), spec.lateral_stiffness_n_m)?;
-            let f_ref = ctx.positive(&field("damping_reference_hz"), spec.damping_reference_hz)?;
-            let omega_ref = std::f64::consts::TAU * f_ref;
-            let dashpots_n_s_m = chain.dashpots_n_s_m(omega_ref);
-            if let Some(j) = dashpots_n_s_m.iter().position(|c| !c.is_finite()) {
-                return Err(ctx.err(
-                    field("damping_reference_hz"),
-                    format!(
-                        "{f_ref} Hz makes the dashpot of chain spring {j} infinite (c = eta k / omega_ref)"
-                    ),
-                ));
-            }
-            let engine_point = *scene
-                .engine
-                .points_m
-                .get(&spec.engine_point)
-                .ok_or_else(|| {
-                    ctx.err(
-                        field("engine_point"),
-                        format!(
-                            "no point \"{}\" in engine.points_m (it has {})",
-                            spec.engine_point,
-                            point_names(&scene.engine.points_m)
-                        ),
-                    )
-                })?;
-            let receiver_point = *receiver_points.get(&spec.receiver_point).ok_or_else(|| {
-                ctx.err(
-                    field("receiver_point"),
-                    format!(
-                        "no point \"{}\" among the receiver's points_m (it has {})",
-                        spec.receiver_point,
-                        point_names(&receiver_points)
-                    ),
-                )
-            })?;
-            let engine_point = ctx.finite3(&field("engine_point"), engine_point)?;
-            let receiver_point = ctx.finite3(&field("receiver_point"), receiver_point)?;
-            let axis = ctx.unit(&field("axis"), spec.axis)?;
-            let top = engine_raw.world_point(&engine_point);
-            let bottom = match &receiver_raw {
-                Some(b) => b.world_point(&receiver_point),
-                None => receiver_point,
-            };
-            let span = bottom - top;
-            if !(span.iter().all(|x| x.is_finite())) {
-                return Err(ctx.err(
-                    field("receiver_point"),
-                    "the attachment points are too far apart to compute with",
-                ));
-            }
-            let length = mount.length_m();
-            let off_axis = span.cross(&axis).norm();
-            if !at_most(off_axis, GEOMETRY_TOLERANCE * length) {
-                return Err(ctx.err(
-                    field("axis"),
-                    format!(
-                        "the attachment points are not on the axis {}: the engine point is at {} and the receiver point at {} (world, unloaded), {:.6} m off the axis",
-                        fmt_axis(&axis),
-                        fmt_m(&top),
-                        fmt_m(&bottom),
-                        off_axis
-                    ),
-                ));
-            }
-            if !at_most((span.norm() - length).abs(), GEOMETRY_TOLERANCE * length) {
-                return Err(ctx.err(
-                    field("receiver_point"),
-                    format!(
-                        "the attachment points are {:.6} m apart but the mount is {:.6} m long",
-                        span.norm(),
-                        length
-                    ),
-                ));
-            }
-            let source = match &mount_path {
-                Some(p) => p
-                    .file_stem()
-                    .map(|s| s.to_string_lossy().into_owned())
-                    .unwrap_or_else(|| "mount".into()),
-                None => "inline".into(),
-            };
-            mounts.push(MountModel {
-                name: spec.name.clone(),
-                source,
-                dashpots_n_s_m,
-                mount,
-                lumping,
-                chain,
-                engine_point_m: engine_point,
-                receiver_point_m: receiver_point,
-                direction: Unit::new_normalize(span),
-                lateral_stiffness_n_m: lateral,
-                damping_reference_hz: f_ref,
-            });
-        }
-
-        let engine_masses: Vec<(f64, Vector3<f64>)> = mounts
-            .iter()
-            .map(|m| (m.chain.node_masses_kg()[0], m.engine_point_m))
-            .collect();
-        let engine = engine_raw.with_point_masses(&engine_masses);
-        check_body(&ctx, "engine", &engine)?;
-        let receiver = match (&scene.receiver, receiver_raw) {
-            (ReceiverSpec::Body(spec), Some(raw)) => {
-                let masses: Vec<(f64, Vector3<f64>)> = mounts
-                    .iter()
-                    .map(|m| {
-                        let nodes = m.chain.node_masses_kg();
-                        (nodes[nodes.len() - 1], m.receiver_point_m)
-                    })
-                    .collect();
-                let ground = spec
-                    .ground
-                    .iter()
-                    .enumerate()
-                    .map(|(i, g)| {
-                        let f = |s: &str| format!("receiver.body.ground[{i}].{s}");
-                        for (j, k) in g.stiffness_n_m.iter().enumerate() {
-                            ctx.non_negative(&format!("{}[{j}]", f("stiffness_n_m")), *k)?;
-                        }
-                        for (j, c) in g.damping_n_s_m.iter().enumerate() {
-                            ctx.non_negative(&format!("{}[{j}]", f("damping_n_s_m")), *c)?;
-                        }
-                        Ok(GroundSpring {
-                            point_m: ctx.finite3(&f("point_m"), g.point_m)?,
-                            stiffness_n_m: Vector3::from(g.stiffness_n_m),
-                            damping_n_s_m: Vector3::from(g.damping_n_s_m),
-                        })
-                    })
-                    .collect::<Result<Vec<_>>>()?;
-                let body = raw.with_point_masses(&masses);
-                check_body(&ctx, "receiver.body", &body)?;
-                Receiver::Body { body, ground }
-            }
-            _ => Receiver::Fixed,
-        };
-
-        let time = time_settings(&ctx, scene, max_excitation_hz(&rotors, &speed))?;
+        let mounts = mounts(
+            &ctx,
+            scene,
+            (&engine_raw, receiver_raw.as_ref()),
+            max_excitation_hz,
+            &mut warnings,
+        )?;
+        let (engine, receiver) = loaded_bodies(&ctx, scene, engine_raw, receiver_raw, &mounts)?;
+        let time = time_settings(&ctx, scene, max_excitation_hz)?;
         Ok(Model {
             description: scene.description.clone(),
             engine,
             rotors,
+            torques,
             speed,
             mounts,
             receiver,
@@ -406,6 +156,356 @@ impl Model {
             warnings,
         })
     }
+}
+
+/// The rotors and the crank speed profile, with a warning for a speed that drives nothing.
+fn rotors_and_speed(
+    ctx: &Ctx,
+    scene: &SceneFile,
+    warnings: &mut Vec<String>,
+) -> Result<(Vec<Rotor>, SpeedProfile)> {
+    let rotors = scene
+        .rotors
+        .iter()
+        .enumerate()
+        .map(|(i, r)| rotor(ctx, i, r))
+        .collect::<Result<Vec<_>>>()?;
+    let speed = speed_profile(ctx, &scene.speed, scene.initial_crank_angle_deg)?;
+    if rotors.is_empty() && scene.torques.is_empty() && speed.max_omega_rad_s() > 0.0 {
+        warnings.push(format!(
+            "{}: rotors: the list is empty, so the speed profile drives nothing",
+            ctx.path.display()
+        ));
+    }
+    Ok((rotors, speed))
+}
+
+/// The engine and the receiver with each mount's chain end nodes added as point masses at
+/// their attachment points, and the receiver's ground springs.
+fn loaded_bodies(
+    ctx: &Ctx,
+    scene: &SceneFile,
+    engine_raw: Body,
+    receiver_raw: Option<Body>,
+    mounts: &[MountModel],
+) -> Result<(Body, Receiver)> {
+    let engine_masses: Vec<(f64, Vector3<f64>)> = mounts
+        .iter()
+        .map(|m| (m.chain.node_masses_kg()[0], m.engine_point_m))
+        .collect();
+    let engine = engine_raw.with_point_masses(&engine_masses);
+    check_body(ctx, "engine", &engine)?;
+    let receiver = match (&scene.receiver, receiver_raw) {
+        (ReceiverSpec::Body(spec), Some(raw)) => {
+            let masses: Vec<(f64, Vector3<f64>)> = mounts
+                .iter()
+                .map(|m| {
+                    let nodes = m.chain.node_masses_kg();
+                    (nodes[nodes.len() - 1], m.receiver_point_m)
+                })
+                .collect();
+            let ground = spec
+                .ground
+                .iter()
+                .enumerate()
+                .map(|(i, g)| {
+                    let f = |s: &str| format!("receiver.body.ground[{i}].{s}");
+                    for (j, k) in g.stiffness_n_m.iter().enumerate() {
+                        ctx.non_negative(&format!("{}[{j}]", f("stiffness_n_m")), *k)?;
+                    }
+                    for (j, c) in g.damping_n_s_m.iter().enumerate() {
+                        ctx.non_negative(&format!("{}[{j}]", f("damping_n_s_m")), *c)?;
+                    }
+                    Ok(GroundSpring {
+                        point_m: ctx.finite3(&f("point_m"), g.point_m)?,
+                        stiffness_n_m: Vector3::from(g.stiffness_n_m),
+                        damping_n_s_m: Vector3::from(g.damping_n_s_m),
+                    })
+                })
+                .collect::<Result<Vec<_>>>()?;
+            let body = raw.with_point_masses(&masses);
+            check_body(ctx, "receiver.body", &body)?;
+            Receiver::Body { body, ground }
+        }
+        _ => Receiver::Fixed,
+    };
+    Ok((engine, receiver))
+}
+
+/// Every mount of the scene, each read ([`mount_of`]), lumped ([`chain_of`]) and placed
+/// between the bodies as given ([`placement`]).
+fn mounts(
+    ctx: &Ctx,
+    scene: &SceneFile,
+    bodies: (&Body, Option<&Body>),
+    max_excitation_hz: f64,
+    warnings: &mut Vec<String>,
+) -> Result<Vec<MountModel>> {
+    if scene.mounts.is_empty() {
+        return Err(ctx.err("mounts", "a scene needs at least one mount"));
+    }
+    let mut mounts = Vec::new();
+    let mut chain_nodes_in_scene = 0usize;
+    for (i, spec) in scene.mounts.iter().enumerate() {
+        let (mount, mount_path) = mount_of(ctx, i, spec)?;
+        let (lumping, chain) = chain_of(
+            ctx,
+            i,
+            spec,
+            &mount,
+            mount_path.is_some(),
+            &mut chain_nodes_in_scene,
+        )?;
+        let field = |f: &str| format!("mounts[{i}].{f}");
+        if let Some(f) = spec.lumping.f_max_hz {
+            if f < max_excitation_hz {
+                warnings.push(format!(
+                    "{}: {}: {f} Hz is below the highest excitation frequency {max_excitation_hz:.1} Hz",
+                    ctx.path.display(),
+                    field("lumping.f_max_hz")
+                ));
+            }
+        }
+        let lateral =
+            ctx.non_negative(&field("lateral_stiffness_n_m"), spec.lateral_stiffness_n_m)?;
+        let f_ref = ctx.positive(&field("damping_reference_hz"), spec.damping_reference_hz)?;
+        let omega_ref = std::f64::consts::TAU * f_ref;
+        let dashpots_n_s_m = chain.dashpots_n_s_m(omega_ref);
+        if let Some(j) = dashpots_n_s_m.iter().position(|c| !c.is_finite()) {
+            return Err(ctx.err(
+                field("damping_reference_hz"),
+                format!(
+                    "{f_ref} Hz makes the dashpot of chain spring {j} infinite (c = eta k / omega_ref)"
+                ),
+            ));
+        }
+        let at = placement(ctx, i, spec, scene, bodies, mount.length_m())?;
+        let source = match &mount_path {
+            Some(p) => p
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "mount".into()),
+            None => "inline".into(),
+        };
+        mounts.push(MountModel {
+            name: spec.name.clone(),
+            source,
+            dashpots_n_s_m,
+            mount,
+            lumping,
+            chain,
+            engine_point_m: at.engine_point_m,
+            receiver_point_m: at.receiver_point_m,
+            direction: at.direction,
+            lateral_stiffness_n_m: lateral,
+            damping_reference_hz: f_ref,
+        });
+    }
+    Ok(mounts)
+}
+
+/// Mount `i`'s mount, from its file (resolved beside the scene) or inline, with the file's
+/// path if it has one.
+fn mount_of(
+    ctx: &Ctx,
+    i: usize,
+    spec: &crate::scene::MountPlacementSpec,
+) -> Result<(crate::mount::Mount, Option<std::path::PathBuf>)> {
+    let path = ctx.path;
+    let field = |f: &str| format!("mounts[{i}].{f}");
+    let (file, mount_path) = match (&spec.mount_file, &spec.mount) {
+        (Some(file), None) => {
+            let mount_path = crate::scene::resolve_beside(path, file);
+            if same_file(&mount_path, path) {
+                return Err(ctx.err(
+                    field("mount_file"),
+                    "is the scene file itself (a cyclic include)",
+                ));
+            }
+            if !mount_path.is_file() {
+                return Err(ctx.err(
+                    field("mount_file"),
+                    format!("no mount file at {}", mount_path.display()),
+                ));
+            }
+            let parsed: MountFile =
+                read_json(&mount_path).map_err(|e| e.read_as(&field("mount_file"), path))?;
+            (parsed, Some(mount_path))
+        }
+        (None, Some(inline)) => (inline.clone(), None),
+        (Some(_), Some(_)) => {
+            return Err(ctx.err(
+                format!("mounts[{i}]"),
+                "gives both mount_file and mount: give exactly one",
+            ))
+        }
+        (None, None) => {
+            return Err(ctx.err(
+                format!("mounts[{i}]"),
+                "gives neither mount_file nor mount: give exactly one",
+            ))
+        }
+    };
+    let folder = match &mount_path {
+        Some(p) => p.parent().map(Path::to_path_buf),
+        None => path.parent().map(Path::to_path_buf),
+    };
+    let mount = file
+        .to_mount_in(&spec.name, folder.as_deref())
+        .map_err(|e| match &mount_path {
+            Some(p) => Error::field(p, e.field, e.reason).read_as(&field("mount_file"), path),
+            None => ctx.err(field(&format!("mount.{}", e.field)), e.reason),
+        })?;
+    Ok((mount, mount_path))
+}
+
+/// Mount `i`'s lumping and lumped chain, within the scene's bounds on segments and on chain
+/// nodes (`chain_nodes_in_scene` counts the nodes of the mounts so far).
+fn chain_of(
+    ctx: &Ctx,
+    i: usize,
+    spec: &crate::scene::MountPlacementSpec,
+    mount: &crate::mount::Mount,
+    from_file: bool,
+    chain_nodes_in_scene: &mut usize,
+) -> Result<(MountLumping, LumpedChain)> {
+    let field = |f: &str| format!("mounts[{i}].{f}");
+    let segments = mount
+        .cell()
+        .len()
+        .saturating_mul(mount.cells())
+        .saturating_add(mount.engine_end().len())
+        .saturating_add(mount.receiver_end().len());
+    if segments > MAX_SEGMENTS {
+        let blame = if from_file {
+            field("mount_file")
+        } else {
+            field("mount.cells")
+        };
+        return Err(ctx.err(
+            blame,
+            format!(
+                "{} cells of {} segments make {} segments; a mount in a scene has at most {MAX_SEGMENTS}",
+                mount.cells(),
+                mount.cell().len(),
+                fmt_count(segments)
+            ),
+        ));
+    }
+    let lumping = lumping(ctx, i, &spec.lumping, mount)?;
+    let nodes = lumping.chain_nodes(mount);
+    *chain_nodes_in_scene = chain_nodes_in_scene.saturating_add(nodes);
+    if *chain_nodes_in_scene > MAX_CHAIN_NODES {
+        let blame = if spec.lumping.f_max_hz.is_some() {
+            field("lumping.f_max_hz")
+        } else {
+            field("lumping")
+        };
+        return Err(ctx.err(
+            blame,
+            format!(
+                "this mount's chain has {} nodes, {} with the mounts before it; a scene holds at most {MAX_CHAIN_NODES} (its linear model is dense): use fewer elements",
+                fmt_count(nodes),
+                fmt_count(*chain_nodes_in_scene)
+            ),
+        ));
+    }
+    let chain = LumpedChain::of_mount(mount, &lumping)
+        .map_err(|e| ctx.err(field(&format!("lumping.{}", e.field)), e.reason))?;
+    check_chain(ctx, &field("mount"), &chain)?;
+    Ok((lumping, chain))
+}
+
+/// Where a mount sits: its engine point (engine frame), its receiver point (receiver frame,
+/// or world if fixed) and its unit direction from the engine side to the receiver side.
+struct Placement {
+    engine_point_m: Vector3<f64>,
+    receiver_point_m: Vector3<f64>,
+    direction: Unit<Vector3<f64>>,
+}
+
+/// Where mount `i` sits, checked to lie on its axis and to be its `length_m` apart in the
+/// unloaded state.
+fn placement(
+    ctx: &Ctx,
+    i: usize,
+    spec: &crate::scene::MountPlacementSpec,
+    scene: &SceneFile,
+    (engine_raw, receiver_raw): (&Body, Option<&Body>),
+    length: f64,
+) -> Result<Placement> {
+    let field = |f: &str| format!("mounts[{i}].{f}");
+    let receiver_points = match &scene.receiver {
+        ReceiverSpec::Fixed { points_m } => points_m,
+        ReceiverSpec::Body(b) => &b.points_m,
+    };
+    let engine_point = *scene
+        .engine
+        .points_m
+        .get(&spec.engine_point)
+        .ok_or_else(|| {
+            ctx.err(
+                field("engine_point"),
+                format!(
+                    "no point \"{}\" in engine.points_m (it has {})",
+                    spec.engine_point,
+                    point_names(&scene.engine.points_m)
+                ),
+            )
+        })?;
+    let receiver_point = *receiver_points.get(&spec.receiver_point).ok_or_else(|| {
+        ctx.err(
+            field("receiver_point"),
+            format!(
+                "no point \"{}\" among the receiver's points_m (it has {})",
+                spec.receiver_point,
+                point_names(receiver_points)
+            ),
+        )
+    })?;
+    let engine_point = ctx.finite3(&field("engine_point"), engine_point)?;
+    let receiver_point = ctx.finite3(&field("receiver_point"), receiver_point)?;
+    let axis = ctx.unit(&field("axis"), spec.axis)?;
+    let top = engine_raw.world_point(&engine_point);
+    let bottom = match receiver_raw {
+        Some(b) => b.world_point(&receiver_point),
+        None => receiver_point,
+    };
+    let span = bottom - top;
+    if !(span.iter().all(|x| x.is_finite())) {
+        return Err(ctx.err(
+            field("receiver_point"),
+            "the attachment points are too far apart to compute with",
+        ));
+    }
+    let off_axis = span.cross(&axis).norm();
+    if !at_most(off_axis, GEOMETRY_TOLERANCE * length) {
+        return Err(ctx.err(
+            field("axis"),
+            format!(
+                "the attachment points are not on the axis {}: the engine point is at {} and the receiver point at {} (world, unloaded), {:.6} m off the axis",
+                fmt_axis(&axis),
+                fmt_m(&top),
+                fmt_m(&bottom),
+                off_axis
+            ),
+        ));
+    }
+    if !at_most((span.norm() - length).abs(), GEOMETRY_TOLERANCE * length) {
+        return Err(ctx.err(
+            field("receiver_point"),
+            format!(
+                "the attachment points are {:.6} m apart but the mount is {:.6} m long",
+                span.norm(),
+                length
+            ),
+        ));
+    }
+    Ok(Placement {
+        engine_point_m: engine_point,
+        receiver_point_m: receiver_point,
+        direction: Unit::new_normalize(span),
+    })
 }
 
 /// A count for messages; `usize::MAX` (a saturated sum) reads as "more than" that.
@@ -432,22 +532,6 @@ fn fmt_axis(axis: &Unit<Vector3<f64>>) -> String {
         })
         .collect();
     format!("[{}]", c.join(", "))
-}
-
-/// The number of nodes of the chain of `mount` under `lumping`, without building it
-/// (saturating, so that an absurd element count gives `usize::MAX`, not an overflow).
-fn chain_nodes(mount: &crate::mount::Mount, lumping: &MountLumping) -> usize {
-    let elements = |lumps: &[SegmentLumping]| {
-        lumps.iter().fold(0usize, |sum, l| match *l {
-            SegmentLumping::Rigid => sum,
-            SegmentLumping::Elements(n) => sum.saturating_add(n),
-        })
-    };
-    elements(&lumping.cell)
-        .saturating_mul(mount.cells())
-        .saturating_add(elements(&lumping.engine_end))
-        .saturating_add(elements(&lumping.receiver_end))
-        .saturating_add(1)
 }
 
 /// Every node mass and spring stiffness of a chain is positive and finite. The mount's own
@@ -495,11 +579,6 @@ fn check_body(ctx: &Ctx, field: &str, body: &Body) -> Result<()> {
             "its mass properties (with the mount ends bolted to it) are not finite: its numbers are out of range",
         ))
     }
-}
-
-fn max_excitation_hz(rotors: &[Rotor], speed: &SpeedProfile) -> f64 {
-    let max_order = rotors.iter().map(|r| r.order).fold(0.0, f64::max);
-    max_order * speed.max_omega_rad_s() / std::f64::consts::TAU
 }
 
 fn same_file(a: &Path, b: &Path) -> bool {

@@ -19,10 +19,12 @@
 
 mod convert;
 mod rotor;
+mod torque;
 
 use nalgebra::{Matrix3, Unit, Vector3};
 
 pub use rotor::{in_plane_pair, rpm_to_rad_s, Rotor, RotorKind, SpeedProfile};
+pub use torque::{MeanTorque, Table, Torque, TorqueOrder};
 
 use crate::mount::{LumpedChain, Mount, MountLumping};
 
@@ -104,6 +106,14 @@ impl MountModel {
     pub fn interior_nodes(&self) -> usize {
         self.chain.node_masses_kg().len() - 2
     }
+
+    /// The lateral springs' force on the engine point, N, when the engine point has moved by
+    /// `delta_m` relative to the receiver point (world): the part of `delta_m` normal to `d`,
+    /// times the lateral stiffness, against it.
+    pub fn lateral_force_n(&self, delta_m: &Vector3<f64>) -> Vector3<f64> {
+        let d = self.direction.into_inner();
+        -(delta_m - d * delta_m.dot(&d)) * self.lateral_stiffness_n_m
+    }
 }
 
 /// A ground spring of the receiver.
@@ -115,6 +125,15 @@ pub struct GroundSpring {
     pub stiffness_n_m: Vector3<f64>,
     /// Dashpots along world x, y, z, N s/m.
     pub damping_n_s_m: Vector3<f64>,
+}
+
+impl GroundSpring {
+    /// Its force on the receiver, N, with the receiver point displaced by `delta_m` from its
+    /// reference and moving at `velocity_m_s` (world).
+    pub fn force_n(&self, delta_m: &Vector3<f64>, velocity_m_s: &Vector3<f64>) -> Vector3<f64> {
+        -delta_m.component_mul(&self.stiffness_n_m)
+            - velocity_m_s.component_mul(&self.damping_n_s_m)
+    }
 }
 
 /// The receiver.
@@ -159,6 +178,8 @@ pub struct Model {
     pub engine: Body,
     /// The rotors.
     pub rotors: Vec<Rotor>,
+    /// The crank torques, whose reactions act on the engine block.
+    pub torques: Vec<Torque>,
     /// The crank speed profile.
     pub speed: SpeedProfile,
     /// The mounts.
@@ -176,8 +197,28 @@ pub struct Model {
 impl Model {
     /// The highest excitation frequency anywhere in the run, Hz.
     pub fn max_excitation_hz(&self) -> f64 {
-        let max_order = self.rotors.iter().map(|r| r.order).fold(0.0, f64::max);
-        max_order * self.speed.max_omega_rad_s() / std::f64::consts::TAU
+        max_excitation_hz(&self.rotors, &self.torques, &self.speed)
+    }
+
+    /// The reaction of every crank torque on the block, engine frame, N m, at time `t_s`,
+    /// crank angle `theta_rad` and crank speed `omega_rad_s`.
+    pub fn engine_torque_n_m(&self, t_s: f64, theta_rad: f64, omega_rad_s: f64) -> Vector3<f64> {
+        let rpm = omega_rad_s * 60.0 / std::f64::consts::TAU;
+        self.torques
+            .iter()
+            .map(|q| q.block_moment_n_m(t_s, theta_rad, rpm))
+            .sum()
+    }
+
+    /// The mean crank torques' reaction on the block at the start of the run (time 0, the
+    /// speed there), engine frame, N m: the static equilibrium carries it.
+    pub fn static_engine_torque_n_m(&self) -> Vector3<f64> {
+        let (_, omega, _) = self.speed.state(0.0);
+        let rpm = omega * 60.0 / std::f64::consts::TAU;
+        self.torques
+            .iter()
+            .map(|q| q.mean_block_moment_n_m(0.0, rpm))
+            .sum()
     }
 
     /// The same model over a different duration and metric window start (both checked by
@@ -197,11 +238,34 @@ impl Model {
         }
     }
 
-    /// The distinct orders of the rotors, ascending.
+    /// The distinct orders of the rotors and the torques, ascending.
     pub fn orders(&self) -> Vec<f64> {
-        let mut orders: Vec<f64> = self.rotors.iter().map(|r| r.order).collect();
+        let mut orders: Vec<f64> = self
+            .rotors
+            .iter()
+            .map(|r| r.order)
+            .chain(
+                self.torques
+                    .iter()
+                    .flat_map(|t| t.orders.iter().map(|o| o.order)),
+            )
+            .collect();
         orders.sort_by(f64::total_cmp);
         orders.dedup();
         orders
     }
+}
+
+/// The highest excitation frequency of rotors and torques over a speed profile, Hz.
+pub(crate) fn max_excitation_hz(rotors: &[Rotor], torques: &[Torque], speed: &SpeedProfile) -> f64 {
+    let max_order = rotors
+        .iter()
+        .map(|r| r.order)
+        .chain(
+            torques
+                .iter()
+                .flat_map(|t| t.orders.iter().map(|o| o.order)),
+        )
+        .fold(0.0, f64::max);
+    max_order * speed.max_omega_rad_s() / std::f64::consts::TAU
 }

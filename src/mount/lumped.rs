@@ -103,6 +103,23 @@ pub struct MountLumping {
 }
 
 impl MountLumping {
+    /// The number of nodes of the chain this lumping gives `mount` (its elements plus one),
+    /// without building it: saturating, so that an absurd element count gives `usize::MAX`
+    /// rather than an overflow. Lets a caller refuse a chain too large to build.
+    pub fn chain_nodes(&self, mount: &Mount) -> usize {
+        let elements = |lumps: &[SegmentLumping]| {
+            lumps.iter().fold(0usize, |sum, l| match *l {
+                SegmentLumping::Rigid => sum,
+                SegmentLumping::Elements(n) => sum.saturating_add(n),
+            })
+        };
+        elements(&self.cell)
+            .saturating_mul(mount.cells())
+            .saturating_add(elements(&self.engine_end))
+            .saturating_add(elements(&self.receiver_end))
+            .saturating_add(1)
+    }
+
     /// The automatic lumping of `mount` under `rule`. If the rule would make every segment
     /// rigid (no spring at all), the segment with the lowest internal resonance gets
     /// elements instead, since a mount must have a spring.

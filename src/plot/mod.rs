@@ -4,7 +4,13 @@
 //! Text needs a TrueType font: the first found of `$MOUNTSIM_FONT` and the usual DejaVu and
 //! Liberation paths is registered once per process.
 
-use std::path::Path;
+mod campbell;
+mod disorder;
+
+pub use campbell::{campbell, CampbellFigure};
+pub use disorder::disorder;
+
+use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use plotters::coord::Shift;
@@ -30,6 +36,29 @@ pub struct FrfSeries {
     pub dashed: bool,
 }
 
+/// Why a figure could not be drawn.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlotError {
+    /// The file's extension is neither `.svg` nor `.png`.
+    #[error("the plot's extension must be .svg or .png (got \"{}\")", .0.display())]
+    Extension(PathBuf),
+    /// No TrueType font was found.
+    #[error("plots need a TrueType font and none was found (tried {tried}); set MOUNTSIM_FONT to a .ttf file")]
+    NoFont {
+        /// The paths tried, comma-separated.
+        tried: String,
+    },
+    /// There is nothing to draw.
+    #[error("nothing to plot")]
+    Empty,
+    /// The drawing backend failed (for example, the file could not be written).
+    #[error("plotting failed: {0}")]
+    Backend(String),
+}
+
+/// What every figure returns.
+pub type PlotResult = Result<(), PlotError>;
+
 const FONT_CANDIDATES: [&str; 4] = [
     "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
     "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
@@ -39,8 +68,8 @@ const FONT_CANDIDATES: [&str; 4] = [
 
 /// Registers the first TrueType font found (MOUNTSIM_FONT, then the usual system paths) as
 /// `sans-serif`, once per process.
-pub(crate) fn ensure_font() -> Result<(), String> {
-    static FONT: OnceLock<Result<(), String>> = OnceLock::new();
+pub(crate) fn ensure_font() -> PlotResult {
+    static FONT: OnceLock<PlotResult> = OnceLock::new();
     FONT.get_or_init(|| {
         let mut candidates: Vec<String> = Vec::new();
         if let Ok(p) = std::env::var("MOUNTSIM_FONT") {
@@ -50,16 +79,14 @@ pub(crate) fn ensure_font() -> Result<(), String> {
         for path in &candidates {
             if let Ok(bytes) = std::fs::read(path) {
                 let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-                if plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok()
-                {
+                if plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok() {
                     return Ok(());
                 }
             }
         }
-        Err(format!(
-            "plots need a TrueType font and none was found (tried {}); set MOUNTSIM_FONT to a .ttf file",
-            candidates.join(", ")
-        ))
+        Err(PlotError::NoFont {
+            tried: candidates.join(", "),
+        })
     })
     .clone()
 }
@@ -68,9 +95,9 @@ pub(crate) fn ensure_font() -> Result<(), String> {
 fn render(
     path: &Path,
     size: (u32, u32),
-    draw: impl Fn(DrawingArea<SVGBackend, Shift>) -> Result<(), String>,
-    draw_png: impl Fn(DrawingArea<BitMapBackend, Shift>) -> Result<(), String>,
-) -> Result<(), String> {
+    draw: impl Fn(DrawingArea<SVGBackend, Shift>) -> PlotResult,
+    draw_png: impl Fn(DrawingArea<BitMapBackend, Shift>) -> PlotResult,
+) -> PlotResult {
     ensure_font()?;
     let ext = path
         .extension()
@@ -79,15 +106,12 @@ fn render(
     match ext.as_str() {
         "svg" => draw(SVGBackend::new(path, size).into_drawing_area()),
         "png" => draw_png(BitMapBackend::new(path, size).into_drawing_area()),
-        _ => Err(format!(
-            "the plot's extension must be .svg or .png (got \"{}\")",
-            path.display()
-        )),
+        _ => Err(PlotError::Extension(path.to_path_buf())),
     }
 }
 
-fn err<E: std::fmt::Display>(e: E) -> String {
-    format!("plotting failed: {e}")
+fn err<E: std::fmt::Display>(e: E) -> PlotError {
+    PlotError::Backend(e.to_string())
 }
 
 const COLORS: [RGBColor; 10] = [
@@ -105,7 +129,7 @@ const COLORS: [RGBColor; 10] = [
 
 /// The band diagram: alpha (top) and beta (bottom) against frequency, stop bands shaded
 /// (the first series' bands in grey, further series' bands as outlines).
-pub fn bands(path: &Path, title: &str, series: &[BandSeries]) -> Result<(), String> {
+pub fn bands(path: &Path, title: &str, series: &[BandSeries]) -> PlotResult {
     render(
         path,
         (1100, 800),
@@ -118,7 +142,7 @@ fn draw_bands<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     title: &str,
     series: &[BandSeries],
-) -> Result<(), String>
+) -> PlotResult
 where
     DB::ErrorType: 'static,
 {
@@ -131,7 +155,7 @@ where
         .map_err(err)?;
     let (upper, lower) = root.split_vertically(root.dim_in_pixel().1 / 2);
     let Some(first) = series.first() else {
-        return Err("nothing to plot".into());
+        return Err(PlotError::Empty);
     };
     let f_lo = first.points.first().map_or(0.0, |p| p.0);
     let f_hi = first.points.last().map_or(1.0, |p| p.0);
@@ -203,7 +227,7 @@ where
 }
 
 /// Transmissibility magnitude (dB) against frequency, every curve overlaid.
-pub fn frf(path: &Path, title: &str, series: &[FrfSeries]) -> Result<(), String> {
+pub fn frf(path: &Path, title: &str, series: &[FrfSeries]) -> PlotResult {
     curves(
         path,
         title,
@@ -220,7 +244,7 @@ pub fn curves(
     x_label: &str,
     y_label: &str,
     series: &[FrfSeries],
-) -> Result<(), String> {
+) -> PlotResult {
     render(
         path,
         (1100, 650),
@@ -235,13 +259,13 @@ fn draw_frf<DB: DrawingBackend>(
     x_label: &str,
     y_label: &str,
     series: &[FrfSeries],
-) -> Result<(), String>
+) -> PlotResult
 where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE).map_err(err)?;
     let Some(first) = series.first() else {
-        return Err("nothing to plot".into());
+        return Err(PlotError::Empty);
     };
     let f_lo = first.points.first().map_or(0.0, |p| p.0);
     let f_hi = first.points.last().map_or(1.0, |p| p.0);
@@ -291,4 +315,141 @@ where
         .draw()
         .map_err(err)?;
     root.present().map_err(err)
+}
+
+/// One dynamic stiffness curve to draw.
+pub struct StiffnessSeries {
+    /// Legend label.
+    pub label: String,
+    /// `[frequency_hz, |k21| N/m, arg k21 deg, |k11| N/m, arg k11 deg]` per frequency.
+    pub points: Vec<[f64; 5]>,
+    /// Draw dashed (lumped models).
+    pub dashed: bool,
+}
+
+/// The dynamic stiffness of mounts, receiver end blocked: the blocked transfer stiffness
+/// `k21` (left) and the driving-point stiffness `k11` (right), magnitude on a logarithmic
+/// axis in N/m (top) and loss angle in degrees (bottom), every curve overlaid.
+pub fn dynamic_stiffness(path: &Path, title: &str, series: &[StiffnessSeries]) -> PlotResult {
+    render(
+        path,
+        (1300, 850),
+        |root| draw_stiffness(root, title, series),
+        |root| draw_stiffness(root, title, series),
+    )
+}
+
+fn draw_stiffness<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    title: &str,
+    series: &[StiffnessSeries],
+) -> PlotResult
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(err)?;
+    let root = root.titled(title, ("sans-serif", 24)).map_err(err)?;
+    let Some(first) = series.first() else {
+        return Err(PlotError::Empty);
+    };
+    let f_lo = first.points.first().map_or(0.0, |p| p[0]);
+    let f_hi = first.points.last().map_or(1.0, |p| p[0]);
+    let panels = root.split_evenly((2, 2));
+    // Columns: (magnitude index, angle index, name).
+    for (col, (mag, ang, name)) in [(1, 2, "blocked transfer k21"), (3, 4, "driving point k11")]
+        .into_iter()
+        .enumerate()
+    {
+        let finite = |idx: usize| {
+            series
+                .iter()
+                .flat_map(move |s| s.points.iter().map(move |p| p[idx]))
+                .filter(|v| v.is_finite() && *v > 0.0)
+        };
+        let k_max = finite(mag).fold(f64::MIN_POSITIVE, f64::max) * 2.0;
+        // Below 1e-8 of the largest value there is nothing to read (anti-resonances
+        // of an undamped mount would pull the axis to zero).
+        let k_min = finite(mag).fold(k_max, f64::min).max(k_max * 1e-8) * 0.5;
+        let mut chart = ChartBuilder::on(&panels[col])
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(80)
+            .caption(name, ("sans-serif", 18))
+            .build_cartesian_2d(f_lo..f_hi, (k_min..k_max).log_scale())
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc("frequency (Hz)")
+            .y_desc(format!("|{}| (N/m)", &name[name.len() - 3..]))
+            .y_label_formatter(&|v| format!("{v:.0e}"))
+            .draw()
+            .map_err(err)?;
+        for (i, s) in series.iter().enumerate() {
+            let color = COLORS[i % COLORS.len()];
+            let data: Vec<(f64, f64)> =
+                s.points.iter().map(|p| (p[0], p[mag].max(k_min))).collect();
+            let style = color.stroke_width(2);
+            let drawn = if s.dashed {
+                chart
+                    .draw_series(DashedLineSeries::new(data, 8, 5, style))
+                    .map_err(err)?
+            } else {
+                chart
+                    .draw_series(LineSeries::new(data, style))
+                    .map_err(err)?
+            };
+            drawn.label(s.label.clone()).legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+            });
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperLeft)
+            .draw()
+            .map_err(err)?;
+
+        let mut chart = ChartBuilder::on(&panels[col + 2])
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(80)
+            .build_cartesian_2d(f_lo..f_hi, -185.0..185.0)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc("frequency (Hz)")
+            .y_desc(format!("loss angle of {} (deg)", &name[name.len() - 3..]))
+            .draw()
+            .map_err(err)?;
+        for (i, s) in series.iter().enumerate() {
+            let color = COLORS[i % COLORS.len()];
+            let style = color.stroke_width(2);
+            for run in unwrapped_runs(s.points.iter().map(|p| (p[0], p[ang]))) {
+                if s.dashed {
+                    chart
+                        .draw_series(DashedLineSeries::new(run, 8, 5, style))
+                        .map_err(err)?;
+                } else {
+                    chart
+                        .draw_series(LineSeries::new(run, style))
+                        .map_err(err)?;
+                }
+            }
+        }
+    }
+    root.present().map_err(err)
+}
+
+/// An angle curve in degrees split where it wraps (a jump of more than 180 degrees between
+/// neighbours), so that no line crosses the panel at a wrap.
+fn unwrapped_runs(points: impl Iterator<Item = (f64, f64)>) -> Vec<Vec<(f64, f64)>> {
+    let mut runs: Vec<Vec<(f64, f64)>> = Vec::new();
+    for p in points.filter(|p| p.1.is_finite()) {
+        match runs.last_mut() {
+            Some(run) if run.last().is_some_and(|q| (p.1 - q.1).abs() <= 180.0) => run.push(p),
+            _ => runs.push(vec![p]),
+        }
+    }
+    runs
 }

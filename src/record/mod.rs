@@ -1,17 +1,20 @@
 //! Outputs of a run: the [`Recorder`] trait the simulation's driver loop feeds, and its
-//! implementations (MCAP files, the Rerun viewer, the metrics).
+//! implementations (MCAP files, the Rerun viewer, CSV and Parquet tables, WAV audio, the
+//! metrics).
 //!
 //! The loop decimates to the recording rate and calls [`Recorder::record`] with one
 //! [`Sample`] per recorded instant; recorders never see the integrator's steps. Every
 //! recorder is finished exactly once, with the run's [`RunOutcome`], also when the run fails
 //! or is interrupted, so that what it wrote up to then stays valid.
 
+pub mod columnar;
 pub mod geometry;
 pub mod mcap;
 #[cfg(feature = "rerun")]
 pub mod rerun;
 #[cfg(feature = "rerun")]
 mod rrd_file;
+pub mod wav;
 
 use serde::Serialize;
 

@@ -11,8 +11,8 @@ pub use mount_file::{
     SegmentSpec, TableRow, TableSpec, ViscoelasticSpec,
 };
 pub use scene_file::{
-    BodySpec, GroundSpec, InertiaSpec, LumpEntry, LumpingSpec, MountPlacementSpec, ReceiverSpec,
-    RotorSpec, SceneFile, SpeedSpec, TimeSpec,
+    BodySpec, GroundSpec, InertiaSpec, LumpEntry, LumpingSpec, MeanTorqueSpec, MountPlacementSpec,
+    ReceiverSpec, RotorSpec, SceneFile, SpeedSpec, TimeSpec, TorqueOrderSpec, TorqueSpec,
 };
 
 /// A path named in a file, resolved against that file's folder (absolute paths are kept).

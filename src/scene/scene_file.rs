@@ -20,6 +20,10 @@ pub struct SceneFile {
     /// The unbalanced rotors (or a harmonic shaker) driving the engine.
     #[serde(default)]
     pub rotors: Vec<RotorSpec>,
+    /// Crank torques about axes (gas and inertia torque orders, mean drive torque), whose
+    /// reactions act on the engine block.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub torques: Vec<TorqueSpec>,
     /// The crank speed against time.
     pub speed: SpeedSpec,
     /// Crank angle at t = 0, degrees. Default 0.
@@ -123,6 +127,54 @@ pub struct RotorSpec {
     /// Point of action in the engine frame, m. Default the frame origin.
     #[serde(default)]
     pub point_m: [f64; 3],
+}
+
+/// A crank torque about an axis, as written: `T(t) = T_mean + sum_n A_n cos(n theta + phi_n)`;
+/// the block feels `-T(t)` about the axis.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TorqueSpec {
+    /// A name for reports. Default `torque<i>`.
+    #[serde(default)]
+    pub name: String,
+    /// The torque's axis (right-handed), engine frame.
+    pub axis: [f64; 3],
+    /// The mean crank torque (the drive torque). Default none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mean: Option<MeanTorqueSpec>,
+    /// The harmonic orders.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub orders: Vec<TorqueOrderSpec>,
+}
+
+/// A mean crank torque: constant, against rpm, or against time.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "snake_case")]
+pub enum MeanTorqueSpec {
+    /// A constant torque, N m.
+    ConstantNM(f64),
+    /// `[rpm, N m]` rows, rpm strictly increasing; constant outside.
+    RpmTable(Vec<[f64; 2]>),
+    /// `[time_s, N m]` rows, times strictly increasing; constant outside.
+    TimeTable(Vec<[f64; 2]>),
+}
+
+/// One harmonic order of a crank torque: a constant amplitude and phase, or a table of them
+/// against rpm.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TorqueOrderSpec {
+    /// The order n: multiples of the crank speed.
+    pub order: f64,
+    /// A constant amplitude, N m. Give this or `rpm_table`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub amplitude_n_m: Option<f64>,
+    /// The phase of a constant amplitude, degrees. Default 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub phase_deg: Option<f64>,
+    /// `[rpm, amplitude N m, phase deg]` rows, rpm strictly increasing; constant outside.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rpm_table: Option<Vec<[f64; 3]>>,
 }
 
 /// The crank speed against time.

@@ -21,7 +21,8 @@
 //!    compression of its end springs is the force it puts on the bodies, along `d`.
 //! 3. *Body forces.* Lateral springs, ground springs and dashpots, and the rotor forces at
 //!    the crank state of this instant, are added with `reset_forces`/`reset_torques` then
-//!    `add_force_at_point` (rapier never clears user forces by itself).
+//!    `add_force_at_point` (rapier never clears user forces by itself); the crank torques'
+//!    reaction on the block joins the engine's moment.
 //! 4. *Accelerations.* The true rigid-body accelerations follow from the same forces:
 //!    `a = F/m + g`, `alpha = I^-1 (tau - omega x I omega)`, and at a point
 //!    `a_P = a + alpha x r + omega x (omega x r)`. They are what the metrics use.
@@ -40,7 +41,7 @@ use rapier3d_f64::prelude::*;
 pub use chain::{ChainState, EndForces};
 
 use crate::error::{Error, Result};
-use crate::linear::LinearModel;
+use crate::linear::{BodyRest, LinearModel, RestState};
 use crate::model::{Body, Model, Receiver};
 use crate::record::{BodySample, ChainInfo, MountSample, Recorder, RunInfo, RunOutcome, Sample};
 
@@ -99,6 +100,8 @@ pub struct Simulation<'m> {
     chains: Vec<ChainState>,
     /// Reference (unloaded) world positions of each mount's top and bottom points.
     references: Vec<(Vector3<f64>, Vector3<f64>)>,
+    /// Each mount's receiver point at the start of the step (a buffer reused every step).
+    bottom_points: Vec<Vector3<f64>>,
     step_index: u64,
     last: StepOutputs,
 }
@@ -123,7 +126,9 @@ pub struct StepOutputs {
 }
 
 impl<'m> Simulation<'m> {
-    /// Builds rapier's world at the static equilibrium of `model`.
+    /// Builds rapier's world at the static equilibrium of `model` (assembling its linear
+    /// model: a caller that has a [`crate::CheckedScene`] starts from its equilibrium with
+    /// [`Simulation::at_rest`] instead).
     pub fn new(model: &'m Model) -> Result<Self> {
         let linear = LinearModel::assemble(model);
         let q = linear.static_equilibrium()?;
@@ -133,12 +138,16 @@ impl<'m> Simulation<'m> {
     /// Builds rapier's world with the linear-model displacement `q` from the reference (all
     /// velocities zero).
     pub fn at_state(model: &'m Model, linear: &LinearModel, q: &DVector<f64>) -> Self {
+        Self::at_rest(model, &RestState::from_linear(model, linear, q))
+    }
+
+    /// Builds rapier's world at the state `rest` (all velocities zero).
+    pub fn at_rest(model: &'m Model, rest: &RestState) -> Self {
         let mut bodies = RigidBodySet::new();
         let colliders = ColliderSet::new();
-        let mut insert = |b: &Body, offset: usize| {
-            let x = Vector3::new(q[offset], q[offset + 1], q[offset + 2]);
-            let theta = Vector3::new(q[offset + 3], q[offset + 4], q[offset + 5]);
-            let rotation = UnitQuaternion::from_scaled_axis(theta);
+        let mut insert = |b: &Body, pose: &BodyRest| {
+            let x = pose.displacement_m;
+            let rotation = pose.rotation;
             // The frame origin moves with the centre of mass and turns about it.
             let origin = b.world_com() + x - rotation * b.center_of_mass_m;
             let mp = MassProperties::with_inertia_matrix(
@@ -168,10 +177,10 @@ impl<'m> Simulation<'m> {
                 .build();
             bodies.insert(body)
         };
-        let engine = insert(&model.engine, 0);
-        let receiver = match &model.receiver {
-            Receiver::Body { body, .. } => Some(insert(body, 6)),
-            Receiver::Fixed => None,
+        let engine = insert(&model.engine, &rest.engine);
+        let receiver = match (&model.receiver, &rest.receiver) {
+            (Receiver::Body { body, .. }, Some(pose)) => Some(insert(body, pose)),
+            _ => None,
         };
         for h in [Some(engine), receiver].into_iter().flatten() {
             if let Some(b) = bodies.get_mut(h) {
@@ -180,17 +189,8 @@ impl<'m> Simulation<'m> {
         }
         let mut chains = Vec::new();
         let mut references = Vec::new();
-        for (mi, m) in model.mounts.iter().enumerate() {
-            let maps = &linear.mounts[mi];
-            let n = m.chain.node_masses_kg().len();
-            let mut u = vec![0.0; n];
-            u[0] = (0..6).map(|i| maps.engine_axial[i] * q[i]).sum();
-            if let Some(jr) = &maps.receiver_axial {
-                u[n - 1] = (0..6).map(|i| jr[i] * q[6 + i]).sum();
-            }
-            for j in 1..n - 1 {
-                u[j] = q[linear.dofs.chain_start[mi] + j - 1];
-            }
+        for (m, u) in model.mounts.iter().zip(&rest.chains_m) {
+            let u = u.clone();
             chains.push(ChainState::new(m, u, model.gravity_m_s2.dot(&m.direction)));
             references.push((
                 model.engine.world_point(&m.engine_point_m),
@@ -220,6 +220,7 @@ impl<'m> Simulation<'m> {
             receiver,
             chains,
             references,
+            bottom_points: Vec::with_capacity(model.mounts.len()),
             step_index: 0,
             last: StepOutputs::default(),
         }
@@ -266,12 +267,11 @@ impl<'m> Simulation<'m> {
         let receiver_com = self
             .receiver
             .map(|r| to_na(self.bodies[r].center_of_mass()));
-        let mut applied: Vec<(bool, Vector3<f64>, Vector3<f64>)> = Vec::with_capacity(16);
-        let mut add = |on_engine: bool,
-                       f: Vector3<f64>,
-                       p: Vector3<f64>,
-                       ew: &mut Wrench,
-                       rw: &mut Wrench| {
+        let add = |on_engine: bool,
+                   f: Vector3<f64>,
+                   p: Vector3<f64>,
+                   ew: &mut Wrench,
+                   rw: &mut Wrench| {
             let (w, com) = if on_engine {
                 (ew, engine_com)
             } else {
@@ -279,10 +279,13 @@ impl<'m> Simulation<'m> {
             };
             w.force += f;
             w.torque += (p - com).cross(&f);
-            applied.push((on_engine, f, p));
         };
 
-        let mut mount_samples = Vec::with_capacity(model.mounts.len());
+        // The buffers of the last step's outputs are reused: a step allocates nothing.
+        let mut mount_samples = std::mem::take(&mut self.last.mounts);
+        mount_samples.clear();
+        let mut bottom_points = std::mem::take(&mut self.bottom_points);
+        bottom_points.clear();
         for (mi, m) in model.mounts.iter().enumerate() {
             let d = m.direction.into_inner();
             let (top_ref, bottom_ref) = self.references[mi];
@@ -302,7 +305,7 @@ impl<'m> Simulation<'m> {
                 &mut receiver_wrench,
             );
             let delta = (pe - top_ref) - (pr - bottom_ref);
-            let lateral = -(delta - d * delta.dot(&d)) * m.lateral_stiffness_n_m;
+            let lateral = m.lateral_force_n(&delta);
             add(true, lateral, pe, &mut engine_wrench, &mut receiver_wrench);
             if self.receiver.is_some() {
                 add(
@@ -320,71 +323,74 @@ impl<'m> Simulation<'m> {
                     &mut receiver_wrench,
                 );
             }
-            mount_samples.push((
-                MountSample {
-                    transmitted_acceleration_m_s2: 0.0,
-                    bottom_force_n: ends.bottom_n,
-                },
-                pr,
-            ));
+            mount_samples.push(MountSample {
+                transmitted_acceleration_m_s2: 0.0,
+                bottom_force_n: ends.bottom_n,
+            });
+            bottom_points.push(pr);
         }
         if let (Receiver::Body { body, ground }, Some(r)) = (&model.receiver, self.receiver) {
             for g in ground {
                 let (p, v) = self.point_state(r, &g.point_m);
                 let delta = p - body.world_point(&g.point_m);
-                let f = -delta.component_mul(&g.stiffness_n_m) - v.component_mul(&g.damping_n_s_m);
+                let f = g.force_n(&delta, &v);
                 add(false, f, p, &mut engine_wrench, &mut receiver_wrench);
             }
         }
         let (theta, omega, omega_dot) = model.speed.state(t);
         let engine_rotation = to_na_rotation(self.bodies[self.engine].rotation());
         let engine_pose = *self.bodies[self.engine].position();
-        let mut rotor_forces = Vec::with_capacity(model.rotors.len());
+        let mut rotor_forces = std::mem::take(&mut self.last.rotor_forces_n);
+        rotor_forces.clear();
         for r in &model.rotors {
             let f = engine_rotation * r.force_n(theta, omega, omega_dot);
             let p = to_na(engine_pose.transform_point(to_glam(&r.point_m)));
             add(true, f, p, &mut engine_wrench, &mut receiver_wrench);
             rotor_forces.push([f.x, f.y, f.z]);
         }
+        let engine_torque = engine_rotation * model.engine_torque_n_m(t, theta, omega);
+        engine_wrench.torque += engine_torque;
 
-        for (handle, on_engine) in [(Some(self.engine), true), (self.receiver, false)] {
+        // Each body's forces go to rapier as their sum and their moment about its centre of
+        // mass, the same sums rapier's `add_force_at_point` would make one force at a time.
+        for (handle, wrench) in [
+            (Some(self.engine), &engine_wrench),
+            (self.receiver, &receiver_wrench),
+        ] {
             let Some(handle) = handle else { continue };
             let b = &mut self.bodies[handle];
             b.reset_forces(false);
             b.reset_torques(false);
-            for (e, f, p) in &applied {
-                if *e == on_engine {
-                    b.add_force_at_point(to_glam(f), to_glam(p), true);
-                }
-            }
+            b.add_force(to_glam(&wrench.force), true);
+            b.add_torque(to_glam(&wrench.torque), true);
         }
 
         // True accelerations from the same forces (before rapier moves anything).
         let engine_sample = self.body_sample(self.engine, &engine_wrench);
         let receiver_sample = self.receiver.map(|r| self.body_sample(r, &receiver_wrench));
-        let mounts: Vec<MountSample> = mount_samples
-            .into_iter()
-            .zip(&model.mounts)
-            .map(|((mut s, p), m)| {
-                if let (Some(r), Some(rs)) = (self.receiver, &receiver_sample) {
-                    let com = to_na(self.bodies[r].center_of_mass());
-                    let w = Vector3::from(rs.angular_velocity_rad_s);
-                    let alpha = Vector3::from(rs.angular_acceleration_rad_s2);
-                    let a = Vector3::from(rs.linear_acceleration_m_s2);
-                    let rr = p - com;
-                    let a_p = a + alpha.cross(&rr) + w.cross(&w.cross(&rr));
-                    s.transmitted_acceleration_m_s2 = a_p.dot(&m.direction);
-                }
-                s
-            })
-            .collect();
+        if let (Some(r), Some(rs)) = (self.receiver, &receiver_sample) {
+            let com = to_na(self.bodies[r].center_of_mass());
+            let w = Vector3::from(rs.angular_velocity_rad_s);
+            let alpha = Vector3::from(rs.angular_acceleration_rad_s2);
+            let a = Vector3::from(rs.linear_acceleration_m_s2);
+            for ((s, p), m) in mount_samples
+                .iter_mut()
+                .zip(&bottom_points)
+                .zip(&model.mounts)
+            {
+                let rr = p - com;
+                let a_p = a + alpha.cross(&rr) + w.cross(&w.cross(&rr));
+                s.transmitted_acceleration_m_s2 = a_p.dot(&m.direction);
+            }
+        }
+        self.bottom_points = bottom_points;
         self.last = StepOutputs {
             time_s: t,
             crank_angle_rad: theta,
             rpm: omega * 60.0 / std::f64::consts::TAU,
             engine: engine_sample,
             receiver: receiver_sample,
-            mounts,
+            mounts: mount_samples,
             rotor_forces_n: rotor_forces,
         };
 
@@ -695,11 +701,36 @@ pub fn run_info(model: &Model, options: &RunOptions) -> RunInfo {
     }
 }
 
-/// Runs `model` from its static equilibrium to its duration, feeding `recorders` at the
-/// recording rate. `summarise` builds the summary for the recorders' `finish` once the run
-/// completed. Whatever happens, every recorder is finished exactly once.
+/// Runs `model` from its static equilibrium (solved here) to its duration, feeding
+/// `recorders` at the recording rate; see [`run_from`], which a caller with a
+/// [`crate::CheckedScene`] calls with its equilibrium instead.
 pub fn run(
     model: &Model,
+    recorders: &mut [&mut dyn Recorder],
+    options: &RunOptions,
+    summarise: &mut dyn FnMut() -> serde_json::Value,
+) -> Result<RunStats> {
+    run_with(model, None, recorders, options, summarise)
+}
+
+/// Runs `model` from the state `start` (its static equilibrium) to its duration, feeding
+/// `recorders` at the recording rate. `summarise` builds the summary for the recorders'
+/// `finish` once the run completed. Whatever happens, every recorder is finished exactly
+/// once.
+pub fn run_from(
+    model: &Model,
+    start: &RestState,
+    recorders: &mut [&mut dyn Recorder],
+    options: &RunOptions,
+    summarise: &mut dyn FnMut() -> serde_json::Value,
+) -> Result<RunStats> {
+    run_with(model, Some(start), recorders, options, summarise)
+}
+
+/// [`run_from`] from `start`, or from the static equilibrium solved here if `None`.
+fn run_with(
+    model: &Model,
+    start: Option<&RestState>,
     recorders: &mut [&mut dyn Recorder],
     options: &RunOptions,
     summarise: &mut dyn FnMut() -> serde_json::Value,
@@ -708,7 +739,7 @@ pub fn run(
     for r in recorders.iter_mut() {
         r.start(&info)?;
     }
-    let outcome = drive(model, recorders, options);
+    let outcome = drive(model, start, recorders, options);
     let finish = match &outcome {
         Ok(_) => RunOutcome::Completed {
             summary: summarise(),
@@ -737,10 +768,14 @@ pub fn run(
 
 fn drive(
     model: &Model,
+    start: Option<&RestState>,
     recorders: &mut [&mut dyn Recorder],
     options: &RunOptions,
 ) -> Result<RunStats> {
-    let mut sim = Simulation::new(model)?;
+    let mut sim = match start {
+        Some(rest) => Simulation::at_rest(model, rest),
+        None => Simulation::new(model)?,
+    };
     let dt = model.time.dt_s;
     let steps = (model.time.duration_s / dt).round() as u64;
     let every = model.time.record_every as u64;

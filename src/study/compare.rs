@@ -8,11 +8,13 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::metrics::{
-    octave_bands, order_rms, rpm_bands, MetricsRecorder, OctaveBand, RpmBand, RunSummary,
+    band_levels, order_rms, rpm_bands, BandFraction, BandLevel, MetricsRecorder, RpmBand,
+    RunSummary,
 };
 use crate::model::Model;
 use crate::record::Recorder;
 use crate::sim::{self, RunOptions};
+use crate::CheckedScene;
 
 /// A comparison file: a set of scenes and the reference among them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -52,21 +54,13 @@ pub struct SceneRun {
 
 /// Runs a scene (with its shortened test window if `test_duration`) and keeps its metrics.
 pub fn run_scene(path: &Path, test_duration: bool) -> Result<SceneRun> {
-    let (model, _) = crate::load_scene(path)?;
-    run_model(path, with_test_window(model, test_duration))
+    run_model(path, crate::load(path)?.with_test_window(test_duration))
 }
 
-/// The model with its shortened test window if `test_duration` and the scene gives one.
-pub fn with_test_window(model: Model, test_duration: bool) -> Model {
-    match (test_duration, model.time.test_window_s) {
-        (true, Some((d, from))) => model.with_duration(d, from),
-        _ => model,
-    }
-}
-
-/// Runs an already loaded model of the scene at `path` and keeps its metrics.
-pub fn run_model(path: &Path, model: Model) -> Result<SceneRun> {
+/// Runs an already loaded scene at `path` from its equilibrium and keeps its metrics.
+pub fn run_model(path: &Path, scene: CheckedScene) -> Result<SceneRun> {
     let text = String::new();
+    let model = scene.model;
     let mut metrics = MetricsRecorder::new(model.time.metrics_from_s, model.warnings.clone());
     {
         let mut recorders: Vec<&mut dyn Recorder> = vec![&mut metrics];
@@ -75,9 +69,13 @@ pub fn run_model(path: &Path, model: Model) -> Result<SceneRun> {
             scene_text: text,
             ..RunOptions::default()
         };
-        sim::run(&model, &mut recorders, &options, &mut || {
-            serde_json::Value::Null
-        })?;
+        sim::run_from(
+            &model,
+            &scene.equilibrium,
+            &mut recorders,
+            &options,
+            &mut || serde_json::Value::Null,
+        )?;
     }
     Ok(SceneRun {
         path: path.to_path_buf(),
@@ -110,8 +108,10 @@ pub struct SceneAnalysis {
     pub summary: RunSummary,
     /// Per order over the window.
     pub orders: Vec<OrderResult>,
-    /// Per octave band over the window.
-    pub octave_bands: Vec<OctaveBand>,
+    /// Per octave band over the window (IEC 61260-1).
+    pub octave_bands: Vec<BandLevel>,
+    /// Per one-third-octave band over the window (IEC 61260-1).
+    pub third_octave_bands: Vec<BandLevel>,
     /// Per rpm band (run-ups only).
     pub rpm_bands: Vec<RpmBand>,
 }
@@ -140,7 +140,8 @@ pub fn analyse(run: &SceneRun, band_width_rpm: f64) -> SceneAnalysis {
                 rms_m_s2: order_rms(m, order, &all),
             })
             .collect(),
-        octave_bands: octave_bands(m),
+        octave_bands: band_levels(m, BandFraction::Octave),
+        third_octave_bands: band_levels(m, BandFraction::ThirdOctave),
         rpm_bands: if steady {
             Vec::new()
         } else {
@@ -288,15 +289,20 @@ impl Comparison {
     /// Reads and checks every scene before any runs: each loads, and each is comparable with
     /// the reference (the same kind of speed, steady or run-up, and the same orders). With
     /// `test_duration`, the scenes' shortened test windows.
-    pub fn load(&self, test_duration: bool) -> Result<Vec<Model>> {
-        let mut models = Vec::with_capacity(self.entries.len());
+    pub fn load(&self, test_duration: bool) -> Result<Vec<CheckedScene>> {
+        let mut scenes = Vec::with_capacity(self.entries.len());
         for e in &self.entries {
-            let (model, _) = crate::load_scene(&e.path).map_err(|err| e.context(err))?;
-            models.push(with_test_window(model, test_duration));
+            let scene = crate::load(&e.path).map_err(|err| e.context(err))?;
+            scenes.push(scene.with_test_window(test_duration));
         }
-        let reference_model = &models[0];
+        let reference_model = &scenes[0].model;
         let kind = |steady: bool| if steady { "steady" } else { "a run-up" };
-        for (e, m) in self.entries.iter().zip(&models).skip(1) {
+        for (e, m) in self
+            .entries
+            .iter()
+            .zip(scenes.iter().map(|s| &s.model))
+            .skip(1)
+        {
             let (steady, reference_steady) =
                 (m.speed.is_constant(), reference_model.speed.is_constant());
             if steady != reference_steady {
@@ -316,19 +322,19 @@ impl Comparison {
                 )));
             }
         }
-        Ok(models)
+        Ok(scenes)
     }
 
-    /// Runs the loaded `models` (from [`Comparison::load`]) in parallel and scores each
+    /// Runs the loaded `scenes` (from [`Comparison::load`]) in parallel and scores each
     /// against the reference.
-    pub fn run(&self, models: Vec<Model>) -> Result<ComparisonReport> {
+    pub fn run(&self, scenes: Vec<CheckedScene>) -> Result<ComparisonReport> {
         use rayon::prelude::*;
         let width = self.band_width_rpm;
         let runs: Vec<Result<SceneAnalysis>> = self
             .entries
             .par_iter()
-            .zip(models)
-            .map(|(e, model)| run_model(&e.path, model).map(|r| analyse(&r, width)))
+            .zip(scenes)
+            .map(|(e, scene)| run_model(&e.path, scene).map(|r| analyse(&r, width)))
             .collect();
         let analyses = runs.into_iter().collect::<Result<Vec<_>>>()?;
         let reference = analyses[0].clone();

@@ -4,13 +4,14 @@
 
 mod baseline;
 mod compare;
+pub mod orders;
 
 pub use baseline::{
     check, check_applies, metric_names, metrics_of, read_baseline,
     scene_file_name as scene_file_name_of, Baseline, CheckRow,
 };
 pub use compare::{
-    analyse, insertion_loss_db, run_model, run_scene, score, with_test_window, Comparison,
-    ComparisonEntry, ComparisonFile, ComparisonReport, OrderResult, SceneAnalysis, SceneRun,
-    ScoredScene, RPM_BAND_WIDTH,
+    analyse, insertion_loss_db, run_model, run_scene, score, Comparison, ComparisonEntry,
+    ComparisonFile, ComparisonReport, OrderResult, SceneAnalysis, SceneRun, ScoredScene,
+    RPM_BAND_WIDTH,
 };

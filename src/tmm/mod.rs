@@ -1,5 +1,5 @@
 //! Transfer matrices of rod segments, lumped elements and periodic cells; the propagation
-//! constant; stop bands; the transmissibility of a finite mount.
+//! constant; stop bands; the transmissibility and the dynamic stiffness of a finite mount.
 //!
 //! # Convention (docs/physics.md, section 1)
 //!
@@ -35,6 +35,7 @@
 mod bands;
 mod frf;
 mod matrix;
+mod stiffness;
 
 pub use bands::{
     band_structure_into, propagation_constant, stop_bands, PropagationConstant, StopBand,
@@ -42,6 +43,7 @@ pub use bands::{
 pub use frf::{transmissibility, EndCondition, TransmissibilityKind};
 pub(crate) use matrix::sin_cos;
 pub use matrix::{point_mass, spring, Damping, PreparedSegment, Segment, TransferMatrix, C64};
+pub use stiffness::{dynamic_stiffness, loss_angle_deg, DynamicStiffness};
 
 /// Something that repeats: a cell whose transfer matrix can be evaluated at any frequency,
 /// damped as modelled or undamped. The continuum cell and the lumped chain's cell both

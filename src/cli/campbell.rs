@@ -1,0 +1,258 @@
+//! `mountsim campbell`: the Campbell diagram of a run, with the map's level along each
+//! engine order beside the steady solve's order level at the same speed.
+
+use std::path::PathBuf;
+
+use clap::Args;
+use serde::Serialize;
+
+use super::output::{outln, print_json, OutputFile};
+use crate::error::{Error, Result};
+use crate::metrics::acceleration_level_db;
+use crate::metrics::campbell::{campbell, CampbellMap, CampbellSettings};
+use crate::plot::{self, CampbellFigure};
+
+/// Arguments of `mountsim campbell`.
+#[derive(Debug, Args)]
+pub struct CampbellArgs {
+    /// The scene file (a run-up).
+    pub scene: PathBuf,
+    /// Samples per short-time frame (Hann); at 10 kHz, 1024 is 0.1 s and 15 Hz resolution.
+    #[arg(long, value_name = "N", default_value_t = 1024)]
+    pub frame: usize,
+    /// Overlap of successive frames, a fraction in [0, 1).
+    #[arg(long, value_name = "F", default_value_t = 0.75)]
+    pub overlap: f64,
+    /// The highest frequency shown, Hz.
+    #[arg(long, value_name = "HZ", default_value_t = 700.0)]
+    pub f_max: f64,
+    /// The map plotted: a mount's name, or "all" (the RMS over the mounts).
+    #[arg(long, value_name = "MOUNT", default_value = "all")]
+    pub mount: String,
+    /// Use the shortened duration the scene declares for tests.
+    #[arg(long)]
+    pub test_duration: bool,
+    /// Print one JSON object (the grid of every map and the order lines).
+    #[arg(long, conflicts_with = "csv")]
+    pub json: bool,
+    /// Print the plotted map's grid as CSV: rpm, time_s, frequency_hz, level_db.
+    #[arg(long)]
+    pub csv: bool,
+    /// Draw the diagram (.png or .svg).
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// Replace output files that exist.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// The map's level along one order, frame by frame, beside the steady solve's.
+#[derive(Debug, Serialize)]
+pub struct OrderLine {
+    /// The order.
+    pub order: f64,
+    /// The map ("all mounts" or a mount's name).
+    pub map: String,
+    /// Per frame: rpm, the order's frequency (Hz), the map's level there and the steady
+    /// order level at that speed (dB re 1e-6 m/s^2).
+    pub points: Vec<[f64; 4]>,
+}
+
+/// What `mountsim campbell --json` prints.
+#[derive(Debug, Serialize)]
+pub struct CampbellReport {
+    /// The maps.
+    pub map: CampbellMap,
+    /// The model's natural frequencies below `f_max`, Hz.
+    pub natural_frequencies_hz: Vec<f64>,
+    /// Every map's level along every order.
+    pub order_lines: Vec<OrderLine>,
+}
+
+/// Runs `mountsim campbell`.
+pub fn run(args: &CampbellArgs) -> Result<CampbellReport> {
+    if args.frame < 16 {
+        return Err(Error::argument(
+            "--frame",
+            format!("must be at least 16 samples (got {})", args.frame),
+        ));
+    }
+    if !(0.0..1.0).contains(&args.overlap) {
+        return Err(Error::argument(
+            "--overlap",
+            format!("must be in [0, 1) (got {})", args.overlap),
+        ));
+    }
+    if !(args.f_max.is_finite() && args.f_max > 0.0) {
+        return Err(Error::argument(
+            "--f-max",
+            format!("must be positive and finite (got {})", args.f_max),
+        ));
+    }
+    let plot_file = match &args.plot {
+        Some(p) => Some(OutputFile::prepare_plot(p, args.force, "--plot")?),
+        None => None,
+    };
+    let scene = crate::load(&args.scene)?.with_test_window(args.test_duration);
+    let names: Vec<String> = scene.model.mounts.iter().map(|m| m.name.clone()).collect();
+    let plotted = if args.mount == "all" {
+        names.len()
+    } else {
+        names.iter().position(|n| n == &args.mount).ok_or_else(|| {
+            Error::argument(
+                "--mount",
+                format!(
+                    "{}: no mount named \"{}\" (the scene's mounts: {}, or all)",
+                    args.scene.display(),
+                    args.mount,
+                    names.join(", ")
+                ),
+            )
+        })?
+    };
+    let scene = {
+        let d = scene.model.time.duration_s;
+        scene.with_duration(d, 0.0)
+    };
+    let run = crate::study::run_model(&args.scene, scene.clone())?;
+    let hop = ((1.0 - args.overlap) * args.frame as f64).round().max(1.0) as usize;
+    let map = campbell(
+        &run.metrics,
+        &names,
+        CampbellSettings {
+            frame_samples: args.frame,
+            hop_samples: hop,
+            padding: 8,
+            f_max_hz: args.f_max,
+        },
+    );
+    if map.times_s.is_empty() {
+        return Err(Error::argument(
+            "--frame",
+            format!(
+                "{}: the run is shorter than one frame of {} samples",
+                args.scene.display(),
+                args.frame
+            ),
+        ));
+    }
+    let natural: Vec<f64> = scene
+        .linear
+        .modes()
+        .iter()
+        .map(|m| m.0)
+        .filter(|f| *f <= args.f_max)
+        .collect();
+    let orders = scene.model.orders();
+    let steady: Vec<_> = map
+        .rpm
+        .iter()
+        .map(|&r| scene.linear.steady(&scene.model, r))
+        .collect();
+    let mut order_lines = Vec::new();
+    for (m, name) in map.names.iter().enumerate() {
+        for &order in &orders {
+            let points = map
+                .rpm
+                .iter()
+                .enumerate()
+                .filter_map(|(f, &rpm)| {
+                    let hz = order * rpm / 60.0;
+                    let level = map.level_at(m, f, hz)?;
+                    let o = steady[f].orders.iter().find(|o| o.order == order)?;
+                    let rms_of = |i: usize| o.transmitted_m_s2[i].norm() / std::f64::consts::SQRT_2;
+                    let rms = if m < names.len() {
+                        rms_of(m)
+                    } else {
+                        crate::metrics::rms_over_mounts((0..names.len()).map(|i| rms_of(i).powi(2)))
+                    };
+                    Some([rpm, hz, level, acceleration_level_db(rms)])
+                })
+                .collect();
+            order_lines.push(OrderLine {
+                order,
+                map: name.clone(),
+                points,
+            });
+        }
+    }
+    if let Some(file) = plot_file {
+        let title = format!(
+            "{}: {} (Hann {:.3} s, {:.0} % overlap, {:.1} Hz resolution)",
+            args.scene.display(),
+            map.names[plotted],
+            map.frame_s,
+            100.0 * map.overlap,
+            map.resolution_hz
+        );
+        plot::campbell(
+            file.partial_path(),
+            &CampbellFigure {
+                title: &title,
+                rpm: &map.rpm,
+                frequencies_hz: &map.frequencies_hz,
+                levels_db: &map.levels_db[plotted],
+                orders: &orders,
+                natural_hz: &natural,
+            },
+        )
+        .map_err(|e| file.error(e))?;
+        file.commit()?;
+    }
+    let report = CampbellReport {
+        map,
+        natural_frequencies_hz: natural,
+        order_lines,
+    };
+    if args.json {
+        print_json(&report)?;
+    } else if args.csv {
+        outln!("rpm,time_s,frequency_hz,level_db");
+        let map = &report.map;
+        for (f, row) in map.levels_db[plotted].iter().enumerate() {
+            for (k, v) in row.iter().enumerate() {
+                outln!(
+                    "{},{},{},{}",
+                    map.rpm[f],
+                    map.times_s[f],
+                    map.frequencies_hz[k],
+                    v
+                );
+            }
+        }
+    } else {
+        let map = &report.map;
+        outln!(
+            "{}: {} frames of {:.4} s (Hann, {:.0} % overlap), resolution {:.2} Hz, spectrum every {:.3} Hz up to {} Hz",
+            args.scene.display(),
+            map.times_s.len(),
+            map.frame_s,
+            100.0 * map.overlap,
+            map.resolution_hz,
+            map.bin_spacing_hz,
+            args.f_max
+        );
+        outln!("map level along each order against the steady order level (all mounts), dB re 1e-6 m/s^2:");
+        outln!(
+            "{:>6} {:>8} {:>10} {:>10} {:>10}",
+            "order",
+            "rpm",
+            "f Hz",
+            "map dB",
+            "steady dB"
+        );
+        for line in report.order_lines.iter().filter(|l| l.map == "all mounts") {
+            for p in line.points.iter().step_by(8) {
+                outln!(
+                    "{:>6} {:>8.0} {:>10.1} {:>10.2} {:>10.2}",
+                    line.order,
+                    p[0],
+                    p[1],
+                    p[2],
+                    p[3]
+                );
+            }
+        }
+    }
+    Ok(report)
+}
