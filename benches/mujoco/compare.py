@@ -20,7 +20,8 @@
    of the child) and in wall time; on a shared machine the CPU time is the steadier. With
    `--criterion`, also mountsim's criterion benchmark of the same scene
    (`time_domain/standard_periodic_0.2s`, wall time, start-up included) in the middle of the
-   session. Then MuJoCo's cost of the model stripped of parts, to show where its time goes.
+   session. Then MuJoCo's cost of the model stripped of parts, to show where its time goes,
+   and with `--callgrind` the instructions per step of both, which no load changes.
 
 Everything is single-threaded. It prints a report and writes it as JSON to OUT/results.json.
 """
@@ -299,6 +300,40 @@ def cost_breakdown(xml, steps):
     return out
 
 
+CALLGRIND_STEP = """
+import sys
+import mujoco
+m = mujoco.MjModel.from_binary_path(sys.argv[1])
+d = mujoco.MjData(m)
+mujoco.mj_forward(m, d)
+mujoco.mj_step(m, d, nstep=int(sys.argv[2]))
+"""
+
+
+def callgrind_instructions(command):
+    """Instructions the command executes under valgrind's callgrind."""
+    proc = subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null", *command],
+                          capture_output=True, text=True)
+    match = re.search(r"Collected : (\d+)", proc.stderr)
+    if proc.returncode != 0 or not match:
+        raise SystemExit(f"valgrind {' '.join(command)} failed:\n{proc.stderr[-2000:]}")
+    return int(match.group(1))
+
+
+def instructions_per_step(binary, scene, m, out, dt_s):
+    """Instructions per step of both (callgrind; independent of the machine's load), from the
+    difference of two runs of 1000 and 3000 steps. The MuJoCo model goes to valgrind as a
+    compiled binary model: its XML parser misreads numbers under valgrind."""
+    mjb = out / "standard-periodic.mjb"
+    mujoco.mj_saveModel(m, str(mjb), None)
+    script = out / "callgrind_step.py"
+    script.write_text(CALLGRIND_STEP)
+    mj = [callgrind_instructions([sys.executable, str(script), str(mjb), str(n)]) for n in (1000, 3000)]
+    ms = [callgrind_instructions([str(binary), "run", str(scene), "--duration", repr(n * dt_s), "--quiet"])
+          for n in (1000, 3000)]
+    return {"mujoco": (mj[1] - mj[0]) / 2000, "mountsim": (ms[1] - ms[0]) / 2000}
+
+
 def criterion_bench(repo):
     """mountsim's criterion benchmark of the standard periodic scene: s per step (the
     bench's 10,000 steps per iteration) from its median estimate."""
@@ -329,6 +364,8 @@ def main():
     p.add_argument("--criterion", action="store_true", help="also run mountsim's criterion bench")
     p.add_argument("--no-tie", action="store_true",
                    help="lateral springs measured in the receiver's frame (shows why the tie exists)")
+    p.add_argument("--callgrind", action="store_true",
+                   help="also count the instructions per step of both under valgrind (a few minutes)")
     p.add_argument("--serial", action="store_true",
                    help="each chain a serial kinematic chain with joint springs (slower in MuJoCo)")
     args = p.parse_args()
@@ -457,6 +494,10 @@ def main():
     if criterion:
         speed["ratio"]["criterion_over_c_loop_wall_median"] = criterion["median_s_per_step"] / mj["wall_median_s"]
     speed["mujoco_breakdown"] = cost_breakdown(model.xml, 20_000)
+    if args.callgrind:
+        ins = instructions_per_step(args.mountsim, args.scene, m, args.out, model.dt_s)
+        speed["instructions_per_step"] = ins
+        speed["ratio"]["instructions"] = ins["mountsim"] / ins["mujoco"]
     results["speed"] = speed
     (args.out / "results.json").write_text(json.dumps(results, indent=1))
     report(results)
@@ -510,6 +551,10 @@ def report(r):
     ra = sp["ratio"]
     print(f"mountsim / MuJoCo (C loop) per step: {ra['cpu_median']:.3f} (CPU, medians), {ra['cpu_min']:.3f} (CPU, minima), "
           f"{ra['wall_median']:.3f} (wall, medians)")
+    if "instructions" in ra:
+        ins = sp["instructions_per_step"]
+        print(f"instructions per step (callgrind): mountsim {ins['mountsim']:.0f}, MuJoCo {ins['mujoco']:.0f}, "
+              f"ratio {ra['instructions']:.3f}")
     if "criterion_over_c_loop_wall_median" in ra:
         print(f"criterion's mountsim / MuJoCo's C loop (wall): {ra['criterion_over_c_loop_wall_median']:.3f}")
 

@@ -13,4 +13,6 @@ fi
 if [ ! -x target/release/mountsim ]; then
   cargo build --release --features fuzzing
 fi
+# No bytecode beside the scripts in the work tree.
+export PYTHONDONTWRITEBYTECODE=1
 exec "$venv/bin/python" benches/mujoco/compare.py "$@"
