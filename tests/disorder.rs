@@ -17,6 +17,10 @@ fn fig10() -> Mount {
     mountsim::scene::read_mount(Path::new("scenes/mounts/fig10-material.json")).expect("shipped")
 }
 
+fn fig10_viscoelastic() -> Mount {
+    mountsim::scene::read_mount(Path::new("scenes/mounts/fig10-material-ve.json")).expect("shipped")
+}
+
 fn run_ensemble(
     mount: &Mount,
     disorder: &Disorder,
@@ -452,6 +456,231 @@ fn sample_i_does_not_depend_on_the_number_of_samples() {
             p.localisation_np
         );
     }
+}
+
+/// (f) Viscoelastic rubber (a Prony series, `E*(omega)` of its law at each frequency):
+/// without disorder every statistic of the ensemble is the periodic mount's transmissibility
+/// as `frf` computes it (`Mount::transfer_matrix`, the law evaluated per segment and
+/// frequency, then `tmm::transmissibility`), and the localisation factor is the attenuation
+/// `bands` computes (`band_structure_into` on the continuum cell with the same law), with
+/// the loss (hysteretic) and with its storage modulus alone (none), at 500 frequencies from
+/// 10 Hz to 5 kHz on the 10-cell fig10 mount. Tolerances as in (a): `64 eps S` on
+/// `ln |TR|`, `1e-12 alpha + 64 eps (1 + S_alpha)` on gamma.
+#[test]
+fn viscoelastic_ensemble_without_disorder_is_the_periodic_mount() {
+    use mountsim::tmm::{
+        band_structure_into, transmissibility, EndCondition, TransmissibilityKind,
+    };
+    let mount = fig10_viscoelastic().with_cells(10).expect("valid");
+    assert!(mount.cell().iter().any(|s| s.material.is_viscoelastic()));
+    let grid = FrequencyGrid::linear(10.0, 5000.0, 500).expect("valid");
+    let db_per_neper = 20.0 * std::f64::consts::LOG10_E;
+    for damping in [Damping::Hysteretic, Damping::None] {
+        let e = run_ensemble(&mount, &Disorder::none(), &grid, 20, damping);
+        let mut bands = Vec::new();
+        band_structure_into(
+            &mount.continuum_cell(damping),
+            &grid.frequencies_hz(),
+            &mut bands,
+        );
+        let (mut worst_in_s, mut worst_gamma) = (0.0f64, 0.0f64);
+        for (p, mu) in e.points.iter().zip(&bands) {
+            let w = omega_rad_s(p.frequency_hz);
+            let frf = db(transmissibility(
+                &mount.transfer_matrix(w, damping),
+                TransmissibilityKind::Acceleration,
+                EndCondition::Free,
+                w,
+            ));
+            let sensitivity = phase_sensitivity(&mount, w, damping);
+            let tolerance_db = db_per_neper * 64.0 * f64::EPSILON * sensitivity;
+            for (name, value) in [
+                ("min", p.min_db),
+                ("max", p.max_db),
+                ("median", p.median_db),
+                ("mean", p.mean_db),
+                ("mean |TR|", p.mean_magnitude_db),
+            ] {
+                let error = (value - frf).abs();
+                worst_in_s = worst_in_s.max(error / db_per_neper / (f64::EPSILON * sensitivity));
+                assert!(
+                    error <= tolerance_db,
+                    "{damping:?}, {} Hz: {name} {value} dB against frf {frf} dB (S = {sensitivity})",
+                    p.frequency_hz
+                );
+            }
+            let error = (p.localisation_np - mu.alpha_np).abs();
+            let s_alpha = alpha_sensitivity(&mount, w, damping);
+            let allowed = 1e-12 * mu.alpha_np + 64.0 * f64::EPSILON * (1.0 + s_alpha);
+            worst_gamma = worst_gamma.max(error / allowed);
+            assert!(
+                error <= allowed,
+                "{damping:?}, {} Hz: gamma {} against bands' alpha {}",
+                p.frequency_hz,
+                p.localisation_np,
+                mu.alpha_np
+            );
+        }
+        eprintln!(
+            "viscoelastic, {damping:?}: worst |TR| error {worst_in_s:.1} eps S, worst gamma \
+             error {worst_gamma:.3} of its tolerance"
+        );
+    }
+    // The law matters here: the undamped first stop band opens at the viscoelastic cell's
+    // edge (E'(omega) there), not at the relaxed or the hysteretic rubber's.
+    let edge = stop_bands_of(&mount)[0];
+    let e = run_ensemble(&mount, &Disorder::none(), &grid, 1, Damping::None);
+    for p in &e.points {
+        let inside = p.frequency_hz > edge.0 + 1.0 && p.frequency_hz < edge.1 - 1.0;
+        if p.frequency_hz < edge.0 - 1.0 {
+            assert!(p.localisation_np < 1e-9, "{p:?}");
+        } else if inside {
+            assert!(p.localisation_np > 1e-3, "{p:?}");
+        }
+    }
+    let hysteretic_edge = stop_bands_of(&fig10())[0];
+    eprintln!(
+        "first stop band: viscoelastic {:.1}-{:.1} Hz, hysteretic {:.1}-{:.1} Hz",
+        edge.0, edge.1, hysteretic_edge.0, hysteretic_edge.1
+    );
+    assert!(edge.0 > hysteretic_edge.0 + 10.0);
+}
+
+fn stop_bands_of(mount: &Mount) -> Vec<(f64, f64)> {
+    mountsim::tmm::stop_bands(&mount.continuum_cell(Damping::None), 1.0, 5000.0)
+        .iter()
+        .map(|b| (b.lower_hz, b.upper_hz))
+        .collect()
+}
+
+/// [`phase_sensitivity`] of one realisation's cells (the mount's ends are not perturbed).
+fn realisation_phase_sensitivity(
+    mount: &Mount,
+    realisation: &Realisation,
+    omega: f64,
+    damping: Damping,
+) -> f64 {
+    const STEP: f64 = 1e-6;
+    let cells = realisation.cells();
+    let ln_t22 = |k: usize, j: usize, d: f64| {
+        let mut t = TransferMatrix::identity();
+        for s in mount.engine_end() {
+            t = s.transfer_matrix(omega, damping) * t;
+        }
+        for (cell, segments) in cells.iter().enumerate() {
+            for (i, segment) in segments.iter().enumerate() {
+                let segment = if (cell, i) == (k, j) {
+                    RelativeDeviation {
+                        length: d,
+                        ..RelativeDeviation::default()
+                    }
+                    .apply(segment)
+                } else {
+                    segment.clone()
+                };
+                t = segment.transfer_matrix(omega, damping) * t;
+            }
+        }
+        for s in mount.receiver_end() {
+            t = s.transfer_matrix(omega, damping) * t;
+        }
+        t[(1, 1)].norm().ln()
+    };
+    let mut sensitivity = 1.0;
+    for (k, segments) in cells.iter().enumerate() {
+        for j in 0..segments.len() {
+            sensitivity += ((ln_t22(k, j, STEP) - ln_t22(k, j, -STEP)) / (2.0 * STEP)).abs();
+        }
+    }
+    sensitivity
+}
+
+/// (f) With disorder, the viscoelastic ensemble's sample 0 is that sample evaluated
+/// directly (`Realisation::transmissibility`: every perturbed segment's matrix from its own
+/// scaled law) at 2000 frequencies, within `64 eps S` on `ln |TR|` as in (a), `S` the
+/// realisation's own phase sensitivity (large at the undamped mount's resonances), and its
+/// localisation chain is `localisation_factor`'s chain of the same cells.
+#[test]
+fn viscoelastic_sample_is_its_realisation_evaluated_directly() {
+    let mount = fig10_viscoelastic().with_cells(10).expect("valid");
+    let grid = FrequencyGrid::linear(10.0, 5000.0, 2000).expect("valid");
+    let disorder = Disorder::new(0.05, Distribution::Normal, 3).expect("valid");
+    let db_per_neper = 20.0 * std::f64::consts::LOG10_E;
+    for damping in [Damping::Hysteretic, Damping::None] {
+        let one = run_ensemble(&mount, &disorder, &grid, 1, damping);
+        let sample0 = Realisation::draw(&mount, &disorder, 0);
+        let (mut worst, mut worst_in_s) = (0.0f64, 0.0f64);
+        for p in &one.points {
+            let w = omega_rad_s(p.frequency_hz);
+            let direct = db(sample0.transmissibility(w, damping));
+            let sensitivity = realisation_phase_sensitivity(&mount, &sample0, w, damping);
+            let error = (p.median_db - direct).abs();
+            worst = worst.max(error);
+            worst_in_s = worst_in_s.max(error / db_per_neper / (f64::EPSILON * sensitivity));
+            assert!(
+                error <= db_per_neper * 64.0 * f64::EPSILON * sensitivity,
+                "{damping:?}, {} Hz: {} against {direct} (S = {sensitivity})",
+                p.frequency_hz,
+                p.median_db
+            );
+        }
+        let mut worst_gamma = 0.0f64;
+        for &i in &[40, 400, 1200, 1900] {
+            let p = &one.points[i];
+            let chain = localisation_factor(
+                mount.cell(),
+                &disorder,
+                omega_rad_s(p.frequency_hz),
+                10,
+                damping,
+            )
+            .expect("valid chain");
+            let error = (chain.factor_np - p.localisation_np).abs();
+            worst_gamma = worst_gamma.max(error / chain.factor_np);
+            assert!(
+                error <= 1e-12 * chain.factor_np,
+                "{damping:?}, {} Hz: {} against {}",
+                p.frequency_hz,
+                chain.factor_np,
+                p.localisation_np
+            );
+        }
+        eprintln!(
+            "viscoelastic, {damping:?}: one sample against direct evaluation: worst {worst:e} dB \
+             ({worst_in_s:.1} eps S), gamma {worst_gamma:e} relative"
+        );
+    }
+}
+
+/// (f) The ensemble of a mount without viscoelastic segments is computed as it was before
+/// the viscoelastic path existed: the command's CSV output on the shipped fig10 mount is
+/// byte for byte `tests/baselines/disorder-fig10-hysteretic.csv` (written by the build
+/// before that path; see tests/baselines/README.md).
+#[test]
+fn hysteretic_ensemble_is_unchanged_byte_for_byte() {
+    let out = mountsim(&[
+        "disorder",
+        "scenes/mounts/fig10-material.json",
+        "--sigma",
+        "0.05",
+        "--samples",
+        "100",
+        "--cells",
+        "5",
+        "--points",
+        "130",
+        "--seed",
+        "7",
+        "--csv",
+        "--quiet",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let golden = std::fs::read("tests/baselines/disorder-fig10-hysteretic.csv").expect("golden");
+    assert!(out.stdout == golden, "the CSV differs from the golden");
 }
 
 /// (e) Bad parameters are refused by the library with the parameter and the reason.

@@ -176,7 +176,7 @@ pub fn run(args: &DisorderArgs) -> Result<()> {
         distribution: distribution.name().to_string(),
         seed: disorder.seed(),
         samples,
-        damping: args.damping.describe(),
+        damping: args.damping.describe_for(&mount),
         chain_cells,
         batches,
         wall_time_s,

@@ -192,21 +192,6 @@ pub fn ensemble(
              recurrence does not model; use none or hysteretic",
         ));
     }
-    if let Some(i) = mount
-        .cell()
-        .iter()
-        .position(|s| s.material.is_viscoelastic())
-    {
-        return Err(DisorderError::new(
-            "mount",
-            format!(
-                "cell[{i}].material \"{}\" is viscoelastic: its modulus depends on frequency, which the \
-                 ensemble's frequency recurrence does not model yet; give the ensemble a \
-                 hysteretic material",
-                mount.cell()[i].material.name
-            ),
-        ));
-    }
     let cells = mount.cells();
     let per_cell = mount.cell().len();
     let segment_bytes = samples
@@ -232,11 +217,18 @@ pub fn ensemble(
         .enumerate()
         .for_each(|(sample, out)| {
             let realisation = Realisation::draw(mount, disorder, sample as u64);
-            for (w, s) in out
-                .iter_mut()
-                .zip(realisation.cells().iter().flat_map(|c| c.iter()))
-            {
-                *w = WaveSegment::new(s, parameters.damping, step_omega);
+            let drawn = realisation
+                .cells()
+                .iter()
+                .flat_map(|c| c.iter().enumerate());
+            for (w, (position, s)) in out.iter_mut().zip(drawn) {
+                *w = WaveSegment::new(
+                    s,
+                    &mount.cell()[position],
+                    position,
+                    parameters.damping,
+                    step_omega,
+                );
             }
         });
 
@@ -295,7 +287,9 @@ struct Rotation {
 
 /// A perturbed segment reduced to what its transfer matrix needs over a uniform grid:
 /// `kL = omega s L`, `Z = omega z`, and the rotations of `(sin kL, cos kL)` by 1, 2, 4 and
-/// `STRIDE` grid steps.
+/// `STRIDE` grid steps. A segment whose modulus depends on frequency (a viscoelastic
+/// material) carries instead how it scales its unperturbed segment's `E*(omega)`
+/// ([`FrequencyDependent`]), and the rest is unused.
 #[derive(Debug, Clone, Copy, Default)]
 struct WaveSegment {
     slowness_s_m: C64,
@@ -303,11 +297,49 @@ struct WaveSegment {
     impedance_per_omega: C64,
     minus_admittance_per_omega: C64,
     rotations: [Rotation; STRIDE_LEVELS + 1],
+    frequency_dependent: Option<FrequencyDependent>,
+}
+
+/// A perturbed segment of modulus `E*(omega) = q E0*(omega)`, length `L` and area `A`, where
+/// `E0*` is the modulus of the unperturbed segment at position `position` of the cell and
+/// `q = 1 + d_E`: with `s0 = sqrt(rho / E0*)` it has `kL = omega s0 L / sqrt(q)` and
+/// `z = E* A s = sqrt(q) A E0* s0`, so the per-frequency work on `E0*` is shared by every
+/// sample ([`FrequencyDependentLanes`]).
+#[derive(Debug, Clone, Copy)]
+struct FrequencyDependent {
+    position: usize,
+    /// `L / sqrt(q)`, m.
+    length_over_root_scale_m: f64,
+    /// `A sqrt(q)`, m^2.
+    area_times_root_scale_m2: f64,
 }
 
 impl WaveSegment {
-    /// `s = sqrt(rho / E*)`, `z = E* A s` exactly as [`Segment::prepare`] computes them.
-    fn new(segment: &Segment, damping: Damping, step_omega: f64) -> Self {
+    /// `s = sqrt(rho / E*)`, `z = E* A s` exactly as [`Segment::prepare`] computes them. A
+    /// segment whose modulus depends on frequency under `damping` records its scale against
+    /// `unperturbed`, the segment of the mount's cell at `position` it was drawn from.
+    fn new(
+        segment: &Segment,
+        unperturbed: &Segment,
+        position: usize,
+        damping: Damping,
+        step_omega: f64,
+    ) -> Self {
+        if segment.is_frequency_dependent(damping) {
+            // The perturbation scales the whole law (`Material::with_modulus_scaled`), so
+            // the ratio of the relaxed moduli is `q` (exactly 1 without disorder).
+            let scale = segment.material.youngs_modulus_pa / unperturbed.material.youngs_modulus_pa;
+            let root_scale = scale.sqrt();
+            return WaveSegment {
+                length_m: segment.length_m,
+                frequency_dependent: Some(FrequencyDependent {
+                    position,
+                    length_over_root_scale_m: segment.length_m / root_scale,
+                    area_times_root_scale_m2: segment.area_m2() * root_scale,
+                }),
+                ..WaveSegment::default()
+            };
+        }
         let prepared_factor = match damping {
             Damping::Hysteretic => C64::new(1.0, segment.material.loss_factor),
             Damping::None | Damping::Viscous { .. } => C64::new(1.0, 0.0),
@@ -327,7 +359,32 @@ impl WaveSegment {
             impedance_per_omega,
             minus_admittance_per_omega: -C64::new(1.0, 0.0) / impedance_per_omega,
             rotations,
+            frequency_dependent: None,
         }
+    }
+}
+
+/// The unperturbed modulus of one cell position at every frequency of a block, reduced to
+/// `s0 = sqrt(rho / E0*)` and `E0* s0` (see [`FrequencyDependent`]); evaluated once per
+/// block with [`Segment::modulus_pa`], as every other command evaluates it.
+struct FrequencyDependentLanes {
+    slowness_s_m: [C64; LANES],
+    modulus_times_slowness: [C64; LANES],
+}
+
+impl FrequencyDependentLanes {
+    fn new(segment: &Segment, damping: Damping, omega: &[f64; LANES]) -> Self {
+        let mut lanes = FrequencyDependentLanes {
+            slowness_s_m: [C64::new(0.0, 0.0); LANES],
+            modulus_times_slowness: [C64::new(0.0, 0.0); LANES],
+        };
+        for (j, &w) in omega.iter().enumerate() {
+            let modulus = segment.modulus_pa(w, damping);
+            let slowness = (C64::new(segment.material.density_kg_m3, 0.0) / modulus).sqrt();
+            lanes.slowness_s_m[j] = slowness;
+            lanes.modulus_times_slowness[j] = modulus * slowness;
+        }
+        lanes
     }
 }
 
@@ -393,10 +450,13 @@ impl States {
     }
 }
 
-/// One segment's `(sin kL, cos kL)` per frequency of a block.
+/// One segment's `(sin kL, cos kL)` per frequency of a block, and, for a segment whose
+/// modulus depends on frequency, its `z` and `-1 / z` per frequency.
 struct SegmentLanes {
     sin: Lanes,
     cos: Lanes,
+    impedance: Lanes,
+    minus_admittance: Lanes,
 }
 
 impl SegmentLanes {
@@ -440,6 +500,71 @@ impl SegmentLanes {
             }
             if level < STRIDE_LEVELS {
                 width *= 2;
+            }
+        }
+    }
+
+    /// `(sin kL, cos kL)`, `z` and `-1 / z` of a segment of frequency-dependent modulus at
+    /// every frequency of the block, evaluated directly (its `kL` is not linear in omega).
+    #[inline]
+    fn evaluate_frequency_dependent(
+        &mut self,
+        d: &FrequencyDependent,
+        unperturbed: &FrequencyDependentLanes,
+        omega: &[f64; LANES],
+    ) {
+        for (j, &w) in omega.iter().enumerate() {
+            let kl = unperturbed.slowness_s_m[j] * (w * d.length_over_root_scale_m);
+            let (s, c) = sin_cos(kl);
+            let z = unperturbed.modulus_times_slowness[j] * d.area_times_root_scale_m2;
+            let y = -C64::new(1.0, 0.0) / z;
+            (self.sin.re[j], self.sin.im[j]) = (s.re, s.im);
+            (self.cos.re[j], self.cos.im[j]) = (c.re, c.im);
+            (self.impedance.re[j], self.impedance.im[j]) = (z.re, z.im);
+            (self.minus_admittance.re[j], self.minus_admittance.im[j]) = (y.re, y.im);
+        }
+    }
+
+    /// [`SegmentLanes::apply`] with the impedance of each frequency (after
+    /// [`SegmentLanes::evaluate_frequency_dependent`]).
+    #[inline]
+    fn apply_frequency_dependent<const RESCALE: bool>(&self, x: &mut States, v: &mut States) {
+        for j in 0..LANES {
+            let (sr, si) = (self.sin.re[j], self.sin.im[j]);
+            let (cr, ci) = (self.cos.re[j], self.cos.im[j]);
+            let (zr, zi) = (self.impedance.re[j], self.impedance.im[j]);
+            let (yr, yi) = (self.minus_admittance.re[j], self.minus_admittance.im[j]);
+            let (ar, ai) = (zr * sr - zi * si, zr * si + zi * sr);
+            let (br, bi) = (yr * sr - yi * si, yr * si + yi * sr);
+            let m = [cr, ci, ar, ai, br, bi];
+            x.multiply_lane::<RESCALE>(j, &m);
+            v.multiply_lane::<RESCALE>(j, &m);
+        }
+    }
+
+    /// Multiplies both states by the segment `w`'s matrix at every frequency of the block
+    /// starting at `omega[0]`, renormalising them if `RESCALE`: by the recurrence of
+    /// [`SegmentLanes::evaluate`], or directly for a frequency-dependent modulus.
+    #[inline]
+    fn advance<const RESCALE: bool>(
+        &mut self,
+        w: &WaveSegment,
+        frequency_dependent: &[Option<FrequencyDependentLanes>],
+        omega: &[f64; LANES],
+        x: &mut States,
+        v: &mut States,
+    ) {
+        match &w.frequency_dependent {
+            None => {
+                self.evaluate(w, omega[0]);
+                self.apply::<RESCALE>(w, x, v);
+            }
+            Some(d) => {
+                let unperturbed = frequency_dependent[d.position]
+                    .as_ref()
+                    .expect("lanes of every frequency-dependent cell position");
+                self.evaluate_frequency_dependent(d, unperturbed, omega);
+                self.apply_frequency_dependent::<RESCALE>(x, v);
             }
         }
     }
@@ -535,7 +660,18 @@ impl Context<'_> {
         let mut segment = SegmentLanes {
             sin: Lanes::zero(),
             cos: Lanes::zero(),
+            impedance: Lanes::zero(),
+            minus_admittance: Lanes::zero(),
         };
+        let frequency_dependent: Vec<Option<FrequencyDependentLanes>> = self
+            .mount
+            .cell()
+            .iter()
+            .map(|s| {
+                s.is_frequency_dependent(self.damping)
+                    .then(|| FrequencyDependentLanes::new(s, self.damping, &frequencies.omega))
+            })
+            .collect();
         let per_sample = self.cells * self.per_cell;
         for sample in 0..self.samples {
             // x carries the second column of the product, T e2, from the engine end (scaled
@@ -552,11 +688,21 @@ impl Context<'_> {
             for (k, cell) in waves.chunks_exact(self.per_cell).enumerate() {
                 let (last, rest) = cell.split_last().expect("a cell has a segment");
                 for w in rest {
-                    segment.evaluate(w, frequencies.omega[0]);
-                    segment.apply::<false>(w, &mut x, &mut v);
+                    segment.advance::<false>(
+                        w,
+                        &frequency_dependent,
+                        &frequencies.omega,
+                        &mut x,
+                        &mut v,
+                    );
                 }
-                segment.evaluate(last, frequencies.omega[0]);
-                segment.apply::<true>(last, &mut x, &mut v);
+                segment.advance::<true>(
+                    last,
+                    &frequency_dependent,
+                    &frequencies.omega,
+                    &mut x,
+                    &mut v,
+                );
                 let g = (sample * self.cells + k) as u64;
                 if g + 1 == next_boundary {
                     for j in 0..LANES {
@@ -676,10 +822,12 @@ mod tests {
                 length_m: 0.015,
             };
             let step = omega_rad_s(2.5);
-            let w = WaveSegment::new(&segment, Damping::Hysteretic, step);
+            let w = WaveSegment::new(&segment, &segment, 0, Damping::Hysteretic, step);
             let mut lanes = SegmentLanes {
                 sin: Lanes::zero(),
                 cos: Lanes::zero(),
+                impedance: Lanes::zero(),
+                minus_admittance: Lanes::zero(),
             };
             let omega0 = omega_rad_s(f0);
             lanes.evaluate(&w, omega0);

@@ -88,6 +88,21 @@
 //! localisation state through all samples in order. The samples' transmissibility is carried
 //! as the vector `T e2` (renormalised like the localisation state), so that long mounts in
 //! stop bands do not overflow.
+//!
+//! A viscoelastic segment's modulus `E*(omega)` follows its relaxation law (docs/physics.md,
+//! section 8), so its `k L` is not linear in `omega` and the recurrence does not apply. Its
+//! matrix is evaluated afresh at every frequency instead: the disorder scales the whole law,
+//! `E*' = (1 + d_E) E*(omega)`, so with `q = 1 + d_E` and the unperturbed segment's
+//! `s0 = sqrt(rho / E*(omega))`,
+//!
+//! ```text
+//! k L' = omega s0 L' / sqrt(q),   Z' = omega sqrt(q) A' E*(omega) s0
+//! ```
+//!
+//! and `E*(omega)` and `s0` are evaluated once per frequency and cell position, shared by
+//! every sample. Under [`crate::tmm::Damping::None`] the law gives its storage modulus
+//! `E'(omega)`, as in every other command. Hysteretic segments keep the recurrence, and an
+//! ensemble without viscoelastic segments is computed exactly as before.
 
 mod ensemble;
 mod localisation;
