@@ -12,12 +12,17 @@ use mountsim::record::Recorder;
 use mountsim::sim::{self, RunOptions};
 
 fn simulation(c: &mut Criterion) {
+    // The shipped scenes as they are: the viscous ones step bodies and chains every 2e-5 s;
+    // the viscoelastic ones step the bodies every 5e-5 s and each chain in 3 sub-steps of
+    // 1.67e-5 s (multi-rate, docs/physics.md section 4; tests/multi_rate.rs).
     let scenes = [
         ("standard_periodic", "scenes/standard-periodic-3000rpm.json"),
         (
             "standard_periodic_ve",
             "scenes/standard-periodic-ve-3000rpm.json",
         ),
+        ("standard_plain", "scenes/standard-plain-3000rpm.json"),
+        ("standard_plain_ve", "scenes/standard-plain-ve-3000rpm.json"),
     ];
     let models: Vec<_> = scenes
         .iter()
@@ -26,18 +31,18 @@ fn simulation(c: &mut Criterion) {
             (*name, model)
         })
         .collect();
-    // Multi-rate: the viscoelastic scene with rapier stepping every 5e-5 s and each chain in
-    // 3 sub-steps of 1.67e-5 s (the largest body step that keeps every order within 0.5 % of
-    // the steady solve, tests/multi_rate.rs).
-    let mut multi_rate = models[1].1.clone();
-    multi_rate.time.dt_s = 5e-5;
-    multi_rate.time.chain_substeps = 3;
-    multi_rate.time.record_every = 2;
+    // For reference, the viscoelastic periodic scene stepped single-rate: bodies and chains
+    // every 2e-5 s, as the viscous scene.
+    let mut single_rate = models[1].1.clone();
+    single_rate.time.dt_s = 2e-5;
+    single_rate.time.chain_substeps = 1;
+    single_rate.time.record_every = 5;
     let mut timed = models.clone();
-    timed.push(("standard_periodic_ve_multirate", multi_rate));
+    timed.push(("standard_periodic_ve_single_rate", single_rate));
     let mut group = c.benchmark_group("time_domain");
     group.sample_size(10);
-    // Per element: one simulated second is 50,000 elements of 2e-5 s in every case.
+    // Per element: 2e-5 simulated seconds, whatever the step (one simulated second is 50,000
+    // elements in every case).
     group.throughput(Throughput::Elements(10_000));
     for (name, model) in &timed {
         // 0.2 simulated seconds per iteration, metrics from 0.1 s.
@@ -59,7 +64,10 @@ fn simulation(c: &mut Criterion) {
     let rpms: Vec<f64> = (0..1000).map(|i| 1000.0 + 5.0 * i as f64).collect();
     let mut group = c.benchmark_group("steady");
     group.throughput(Throughput::Elements(rpms.len() as u64));
-    for (name, model) in &models {
+    for (name, model) in models
+        .iter()
+        .filter(|(n, _)| n.starts_with("standard_periodic"))
+    {
         let linear = LinearModel::assemble(model);
         group.bench_function(format!("{name}_1000_rpm_points_3_orders"), |b| {
             b.iter(|| {

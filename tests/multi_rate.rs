@@ -1,7 +1,8 @@
 //! Multi-rate stepping (docs/physics.md, section 4): rapier steps the bodies at `dt_s`, each
 //! chain takes `ceil(dt_s / chain_substep_max_s)` sub-steps inside it. The independent answer
-//! is the steady solve: the time domain's order amplitudes on the viscoelastic standard scene
-//! at 3000 rpm, for body steps of 1, 5 and 10 chain steps.
+//! is the steady solve: the time domain's order amplitudes on the viscoelastic standard scenes
+//! at 3000 rpm, for body steps of 1, 2, 3 and 5 chain steps. The shipped viscoelastic scenes
+//! use 3 (a body step of 5e-5 s).
 
 use std::path::Path;
 
@@ -56,9 +57,9 @@ fn worst_order_error(model: &Model) -> f64 {
     worst
 }
 
-/// Body steps of 1, 5 and 10 chain steps (2e-5, 1e-4 and 2e-4 s, the last recorded at
-/// 5 kHz) on the viscoelastic standard scenes at 3000 rpm: up to 5 chain steps per body
-/// step, every mount's order amplitudes stay within 0.5 % of the steady solve.
+/// Body steps of 2e-5, 4e-5, 5e-5 and 1e-4 s (1, 2, 3 and 5 chain steps of at most 2e-5 s)
+/// on the viscoelastic standard scenes at 3000 rpm: up to 3 chain steps per body step,
+/// every mount's order amplitudes stay within 0.5 % of the steady solve.
 #[test]
 fn multi_rate_stepping_keeps_the_orders_within_half_a_percent() {
     for name in ["standard-periodic-ve-3000rpm", "standard-plain-ve-3000rpm"] {

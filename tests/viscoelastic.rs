@@ -86,6 +86,51 @@ fn lumped_viscoelastic_chain_matches_the_continuum_below_f_max() {
         }
         worst
     };
+    // Where the f_max chain's 1 % holds: the lowest frequency of the 400 where it first
+    // misses it, and how deep the continuum's stop band is at the worst point (the deep
+    // second stop band, where the chain's truncated dispersion shows).
+    let first_miss = |m: &Mount| -> Option<(f64, f64)> {
+        let l = MountLumping::automatic(m, &LumpingRule::for_f_max(f_max));
+        let chain = LumpedChain::of_mount(m, &l).expect("valid lumping");
+        (0..400).find_map(|i| {
+            let f = 10.0 * (f_max / 10.0f64).powf(i as f64 / 399.0);
+            let w = omega_rad_s(f);
+            let continuum = 1.0 / m.transfer_matrix(w, Damping::Hysteretic)[(1, 1)].norm();
+            let lumped = 1.0 / chain.transfer_matrix(w, Damping::Hysteretic)[(1, 1)].norm();
+            let err = (lumped - continuum).abs() / continuum;
+            (err >= 0.01).then_some((f, 20.0 * continuum.log10()))
+        })
+    };
+    // The worst error in each band between the undamped edges (pass, stop, pass, stop).
+    let per_band = |m: &Mount| -> Vec<(f64, f64, f64)> {
+        let l = MountLumping::automatic(m, &LumpingRule::for_f_max(f_max));
+        let chain = LumpedChain::of_mount(m, &l).expect("valid lumping");
+        let edges = edges_below(
+            &stop_bands(&m.continuum_cell(Damping::None), 1.0, f_max),
+            f_max,
+        );
+        let mut bounds = vec![10.0];
+        bounds.extend(edges);
+        bounds.push(f_max);
+        bounds
+            .windows(2)
+            .map(|b| {
+                let worst = (0..200)
+                    .map(|i| {
+                        let f = b[0] + (b[1] - b[0]) * i as f64 / 199.0;
+                        let w = omega_rad_s(f);
+                        let c = 1.0 / m.transfer_matrix(w, Damping::Hysteretic)[(1, 1)].norm();
+                        let l = 1.0 / chain.transfer_matrix(w, Damping::Hysteretic)[(1, 1)].norm();
+                        (l - c).abs() / c
+                    })
+                    .fold(0.0, f64::max);
+                (b[0], b[1], worst)
+            })
+            .collect()
+    };
+    let tr_db = |m: &Mount, f: f64| {
+        20.0 * (1.0 / m.transfer_matrix(omega_rad_s(f), Damping::Hysteretic)[(1, 1)].norm()).log10()
+    };
     let hysteretic = shipped("fig10-material");
     let (ve_low, ve_low_at) = worst_tr(&mount, f_max, 800.0);
     let (ve_all, ve_all_at) = worst_tr(&mount, f_max, f_max);
@@ -97,6 +142,21 @@ fn lumped_viscoelastic_chain_matches_the_continuum_below_f_max() {
          (at {ve_all_at:.0} Hz; hysteretic rubber {hy_all:.2e} at {hy_all_at:.0} Hz); chain for 8 f_max, up to \
          f_max {ve_fine:.2e} (at {ve_fine_at:.0} Hz)",
         exact.len()
+    );
+    eprintln!(
+        "undamped band edges below f_max: {exact:.1?} Hz; the f_max chain first misses 1 % at \
+         {:?} (Hz, continuum TR dB; hysteretic rubber {:?}); continuum TR at the worst point \
+         {:.1} dB (hysteretic rubber {:.1} dB at its worst)",
+        first_miss(&mount),
+        first_miss(&hysteretic),
+        tr_db(&mount, ve_all_at),
+        tr_db(&hysteretic, hy_all_at)
+    );
+    eprintln!(
+        "worst transmissibility error per band (from, to Hz, error): viscoelastic {:.3?}; \
+         hysteretic {:.3?}",
+        per_band(&mount),
+        per_band(&hysteretic)
     );
     assert!(edge_error < 0.01, "band edges off by {edge_error}");
     assert!(
