@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use clap::Args;
 use serde::Serialize;
 
+use super::args::OutputArgs;
 use super::output::{outln, print_json, OutputFile};
 use crate::error::{Error, Result};
 use crate::metrics::acceleration_level_db;
@@ -32,18 +33,10 @@ pub struct CampbellArgs {
     /// Use the shortened duration the scene declares for tests.
     #[arg(long)]
     pub test_duration: bool,
-    /// Print one JSON object (the grid of every map and the order lines).
-    #[arg(long, conflicts_with = "csv")]
-    pub json: bool,
-    /// Print the plotted map's grid as CSV: rpm, time_s, frequency_hz, level_db.
-    #[arg(long)]
-    pub csv: bool,
-    /// Draw the diagram (.png or .svg).
-    #[arg(long, value_name = "FILE")]
-    pub plot: Option<PathBuf>,
-    /// Replace output files that exist.
-    #[arg(long)]
-    pub force: bool,
+    // --json: every map's grid and the order lines; --csv: the plotted map's grid (rpm,
+    // time_s, frequency_hz, level_db); --plot: the diagram.
+    #[command(flatten)]
+    output: OutputArgs,
 }
 
 /// The map's level along one order, frame by frame, beside the steady solve's.
@@ -89,8 +82,8 @@ pub fn run(args: &CampbellArgs) -> Result<CampbellReport> {
             format!("must be positive and finite (got {})", args.f_max),
         ));
     }
-    let plot_file = match &args.plot {
-        Some(p) => Some(OutputFile::prepare_plot(p, args.force, "--plot")?),
+    let plot_file = match &args.output.plot {
+        Some(p) => Some(OutputFile::prepare_plot(p, args.output.force, "--plot")?),
         None => None,
     };
     let scene = crate::load(&args.scene)?.with_test_window(args.test_duration);
@@ -204,9 +197,9 @@ pub fn run(args: &CampbellArgs) -> Result<CampbellReport> {
         natural_frequencies_hz: natural,
         order_lines,
     };
-    if args.json {
+    if args.output.json {
         print_json(&report)?;
-    } else if args.csv {
+    } else if args.output.csv {
         outln!("rpm,time_s,frequency_hz,level_db");
         let map = &report.map;
         for (f, row) in map.levels_db[plotted].iter().enumerate() {
