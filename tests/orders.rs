@@ -99,3 +99,63 @@ fn the_campbell_map_follows_the_order_levels() {
     assert!(compared > 1000, "{compared} points compared");
     eprintln!("campbell: {compared} points, worst {worst:.3} dB");
 }
+
+/// Several scenes in one call: each scene's cuts are those it gets alone (the runs are
+/// independent), named by its file, and the overlaid figure and the UFF file are written;
+/// a plotted mount that a scene lacks is refused before any run, with nothing left behind.
+#[test]
+fn several_scenes_are_cut_as_each_alone_and_overlaid() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let p = |name: &str| dir.path().join(name).to_string_lossy().into_owned();
+    let plain = "scenes/standard-plain-runup.json";
+    let periodic = "scenes/standard-periodic-runup.json";
+    let both = json(&[
+        "orders",
+        plain,
+        periodic,
+        "--test-duration",
+        "--json",
+        "--plot",
+        &p("cuts.png"),
+        "--mount",
+        "rear_left",
+        "--uff",
+        &p("cuts.uff"),
+    ]);
+    let alone = json(&["orders", periodic, "--test-duration", "--json"]);
+    let cuts = both["cuts"].as_array().expect("cuts");
+    let of = |scene: &str| -> Vec<Value> {
+        cuts.iter()
+            .filter(|c| c["scene"] == scene)
+            .cloned()
+            .collect()
+    };
+    assert_eq!(of(plain).len() + of(periodic).len(), cuts.len());
+    assert!(!of(plain).is_empty());
+    assert_eq!(&of(periodic), alone["cuts"].as_array().expect("cuts"));
+    let png = std::fs::read(dir.path().join("cuts.png")).expect("the figure");
+    assert!(png.starts_with(b"\x89PNG"));
+    let uff = std::fs::read_to_string(dir.path().join("cuts.uff")).expect("the UFF file");
+    // One dataset 58 per cut (tests/run.sh reads the values back with pyuff).
+    assert_eq!(uff.matches("    -1\n    58\n").count(), cuts.len());
+
+    let out = mountsim(&[
+        "orders",
+        plain,
+        periodic,
+        "--plot",
+        &p("none.png"),
+        "--mount",
+        "middle",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(
+        stderr(&out).trim_end(),
+        "error: --mount: scenes/standard-plain-runup.json: no mount named \"middle\" (the scene's mounts: front_left, front_right, rear_left, rear_right)"
+    );
+    assert_eq!(
+        std::fs::read_dir(dir.path()).expect("dir").count(),
+        2,
+        "only the first call's files"
+    );
+}

@@ -57,8 +57,8 @@ target/release/mountsim run scenes/standard-periodic-runup.json --quiet --force 
 "$venv/bin/python" tests/python/check_columnar.py "$columnar/runup.mcap" --csv "$columnar/runup.csv" \
   --parquet "$columnar/runup.parquet" --wav "$columnar/runup.wav"
 
-# UFF dataset 58 exports (frf, steady, run --uff) read back with pyuff, a reader mountsim did
-# not write, and compared with the same commands' --json output to 1e-9 relative.
+# UFF dataset 58 exports (frf, steady, run and orders --uff) read back with pyuff, a reader
+# mountsim did not write, and compared with the same commands' --json output to 1e-9 relative.
 "$venv/bin/pip" install --quiet --disable-pip-version-check pyuff==2.5.8
 uff_dir=target/test-uff
 rm -rf "$uff_dir" && mkdir -p "$uff_dir"
@@ -71,7 +71,9 @@ bin=target/release/mountsim
   --uff "$uff_dir/steady.uff" --json > "$uff_dir/steady.json"
 "$bin" run scenes/standard-periodic-3000rpm.json --test-duration --quiet \
   --uff "$uff_dir/run.uff" --json > "$uff_dir/run.json"
-for kind in frf frf-force steady run; do
+"$bin" orders scenes/standard-plain-runup.json scenes/standard-periodic-runup.json \
+  --uff "$uff_dir/orders.uff" --json > "$uff_dir/orders.json"
+for kind in frf frf-force steady run orders; do
   "$venv/bin/python" tests/python/check_uff.py "${kind%-force}" "$uff_dir/$kind.uff" "$uff_dir/$kind.json"
 done
 

@@ -60,7 +60,7 @@ pub enum Command {
     Disorder(disorder::DisorderArgs),
     /// The material laws of a mount: Prony terms, E'(f) and eta(f) against the fit's target.
     Material(material::MaterialArgs),
-    /// Order cuts of a run, tracked on the crank angle, beside the steady solve's.
+    /// Order cuts of one or more runs, tracked on the crank angle, beside the steady solve's.
     Orders(orders::OrdersArgs),
     /// The Campbell diagram of a run: short-time spectra against rpm, orders and modes over it.
     Campbell(campbell::CampbellArgs),

@@ -1,21 +1,26 @@
-//! `mountsim orders`: order cuts of a run (tracked on the crank angle) beside the steady
-//! solve's at the same speeds.
+//! `mountsim orders`: order cuts of one or more runs (tracked on the crank angle) beside the
+//! steady solve's at the same speeds: a table, JSON, CSV, UFF dataset 58, and one figure
+//! that overlays the scenes order by order (level and phase).
 
 use std::path::PathBuf;
 
 use clap::Args;
 
-use super::output::{outln, print_json, OutputFile};
+use super::args::OutputArgs;
+use super::output::{check_distinct, outln, print_json, OutputFile};
 use crate::error::{Error, Result};
-use crate::plot::{self, FrfSeries};
+use crate::plot::{self, OrderPanel, OrderSeries};
 use crate::study::orders::{order_cuts, OrderCuts};
+use crate::CheckedScene;
 
 /// Arguments of `mountsim orders`.
 #[derive(Debug, Args)]
 pub struct OrdersArgs {
-    /// The scene file (a run-up, or any speed profile).
-    pub scene: PathBuf,
-    /// The orders to cut (default: the scene's rotor orders), comma-separated.
+    /// The scene files (run-ups, or any speed profile); several are run in parallel and
+    /// overlaid in the plot.
+    #[arg(required = true, value_name = "SCENE")]
+    pub scenes: Vec<PathBuf>,
+    /// The orders to cut (default: each scene's rotor orders), comma-separated.
     #[arg(long, value_name = "N,N,...", value_delimiter = ',')]
     pub orders: Option<Vec<f64>>,
     /// Spacing of the speeds the cuts are given at, rpm.
@@ -24,21 +29,21 @@ pub struct OrdersArgs {
     /// Crank revolutions the tracking window spans (order bandwidth 1.5 / N orders).
     #[arg(long, value_name = "N", default_value_t = 8.0)]
     pub revolutions: f64,
-    /// Use the shortened duration the scene declares for tests.
+    /// Use the shortened duration the scenes declare for tests.
     #[arg(long)]
     pub test_duration: bool,
-    /// Print one JSON object.
-    #[arg(long, conflicts_with = "csv")]
-    pub json: bool,
-    /// Print CSV: order, mount, rpm, tracked and steady RMS, level and phase.
-    #[arg(long)]
-    pub csv: bool,
-    /// Plot the order cuts' levels against rpm (first mount; tracked solid, steady dashed).
+    /// The mount whose cuts --plot draws (default: the first scene's first mount); every
+    /// scene must have it.
+    #[arg(long, value_name = "MOUNT")]
+    pub mount: Option<String>,
+    /// Write the tracked cuts as UFF dataset 58 to this file: order functions (type 27)
+    /// against rpm, one per scene, order and mount.
     #[arg(long, value_name = "FILE")]
-    pub plot: Option<PathBuf>,
-    /// Replace output files that exist.
-    #[arg(long)]
-    pub force: bool,
+    pub uff: Option<PathBuf>,
+    // --csv: scene, order, mount, rpm, tracked and steady RMS, level and phase; --plot: the
+    // cuts of --mount, every scene overlaid, order by order.
+    #[command(flatten)]
+    output: OutputArgs,
 }
 
 /// Runs `mountsim orders`.
@@ -54,132 +59,248 @@ pub fn run(args: &OrdersArgs) -> Result<OrderCuts> {
             ));
         }
     }
-    let plot_file = match &args.plot {
-        Some(p) => Some(OutputFile::prepare_plot(p, args.force, "--plot")?),
+    if let Some(bad) = args
+        .orders
+        .iter()
+        .flatten()
+        .find(|n| !(n.is_finite() && **n > 0.0))
+    {
+        return Err(Error::argument(
+            "--orders",
+            format!("orders must be positive (got {bad})"),
+        ));
+    }
+    let out = &args.output;
+    let named: Vec<(&str, &std::path::Path)> = [("--plot", &out.plot), ("--uff", &args.uff)]
+        .into_iter()
+        .filter_map(|(flag, p)| p.as_deref().map(|p| (flag, p)))
+        .collect();
+    check_distinct(&named)?;
+    let plot_file = match &out.plot {
+        Some(p) => Some(OutputFile::prepare_plot(p, out.force, "--plot")?),
         None => None,
     };
-    let scene = crate::load(&args.scene)?.with_test_window(args.test_duration);
-    let orders = match &args.orders {
-        Some(o) => {
-            if let Some(bad) = o.iter().find(|n| !(n.is_finite() && **n > 0.0)) {
+    let uff_file = match &args.uff {
+        Some(p) => Some(OutputFile::prepare(p, out.force)?),
+        None => None,
+    };
+    let mut scenes = Vec::new();
+    for path in &args.scenes {
+        let scene = crate::load(path)?.with_test_window(args.test_duration);
+        // The whole run is analysed (the metric window is for the summary).
+        let d = scene.model.time.duration_s;
+        scenes.push(scene.with_duration(d, 0.0));
+    }
+    let mount = match &args.mount {
+        Some(name) => name.clone(),
+        None => scenes[0]
+            .model
+            .mounts
+            .first()
+            .map(|m| m.name.clone())
+            .unwrap_or_default(),
+    };
+    if args.mount.is_some() || plot_file.is_some() {
+        for (path, scene) in args.scenes.iter().zip(&scenes) {
+            if !scene.model.mounts.iter().any(|m| m.name == mount) {
                 return Err(Error::argument(
-                    "--orders",
-                    format!("orders must be positive (got {bad})"),
+                    "--mount",
+                    format!(
+                        "{}: no mount named \"{mount}\" (the scene's mounts: {})",
+                        path.display(),
+                        mount_names(scene).join(", ")
+                    ),
                 ));
             }
-            o.clone()
         }
-        None => scene.model.orders(),
+    }
+    let per_scene: Vec<Result<OrderCuts>> = {
+        use rayon::prelude::*;
+        args.scenes
+            .par_iter()
+            .zip(scenes.par_iter())
+            .map(|(path, scene)| cuts_of(args, path, scene))
+            .collect()
     };
-    // The whole run is analysed (the metric window is for the summary).
-    let scene = {
-        let d = scene.model.time.duration_s;
-        scene.with_duration(d, 0.0)
+    let per_scene = per_scene.into_iter().collect::<Result<Vec<_>>>()?;
+    let cuts = OrderCuts {
+        revolutions: args.revolutions,
+        bandwidth_orders: 1.5 / args.revolutions,
+        cuts: per_scene.into_iter().flat_map(|c| c.cuts).collect(),
     };
-    let run = crate::study::run_model(&args.scene, scene.clone())?;
+    if let Some(file) = plot_file {
+        plot::order_cuts(
+            file.partial_path(),
+            &format!(
+                "order cuts at {mount}, tracked (solid, {} rev window) and steady (dashed)",
+                args.revolutions
+            ),
+            &panels(args, &cuts, &mount),
+        )
+        .map_err(|e| file.error(e))?;
+        file.commit()?;
+    }
+    if let Some(file) = uff_file {
+        let mut datasets = Vec::new();
+        for (path, scene) in args.scenes.iter().zip(&scenes) {
+            let name = path.display().to_string();
+            let of_scene: Vec<_> = cuts.cuts.iter().filter(|c| c.scene == name).collect();
+            datasets.extend(crate::export::tracked_order_functions(
+                &name,
+                &scene.model,
+                &of_scene,
+                cuts.revolutions,
+            ));
+        }
+        let text = crate::export::uff::uff58_text(&datasets).map_err(|e| file.error(e))?;
+        file.write_all(text.as_bytes())?;
+        file.commit()?;
+    }
+    if out.json {
+        print_json(&cuts)?;
+    } else if out.csv {
+        print_csv(&cuts)?;
+    } else {
+        print_table(&cuts)?;
+    }
+    Ok(cuts)
+}
+
+fn mount_names(scene: &CheckedScene) -> Vec<&str> {
+    scene.model.mounts.iter().map(|m| m.name.as_str()).collect()
+}
+
+/// Runs one scene and cuts its orders on the rpm grid.
+fn cuts_of(args: &OrdersArgs, path: &std::path::Path, scene: &CheckedScene) -> Result<OrderCuts> {
+    let orders = args.orders.clone().unwrap_or_else(|| scene.model.orders());
+    let run = crate::study::run_model(path, scene.clone())?;
     let m = &run.metrics;
     let lo = m.rpm.iter().cloned().fold(f64::INFINITY, f64::min);
     let hi = m.rpm.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
     let first = (lo / args.rpm_step).ceil() as i64;
     let last = (hi / args.rpm_step).floor() as i64;
     let speeds: Vec<f64> = (first..=last).map(|k| k as f64 * args.rpm_step).collect();
-    let cuts = order_cuts(&scene, m, &orders, &speeds, args.revolutions);
+    let cuts = order_cuts(
+        &path.display().to_string(),
+        scene,
+        m,
+        &orders,
+        &speeds,
+        args.revolutions,
+    );
     if cuts.cuts.iter().all(|c| c.tracked.is_empty()) {
         return Err(Error::argument(
             "--revolutions",
             format!(
                 "{}: the run ({lo:.0} to {hi:.0} rpm) has no speed on the {} rpm grid with {} whole revolutions around it",
-                args.scene.display(),
+                path.display(),
                 args.rpm_step,
                 args.revolutions
             ),
         ));
     }
-    if let Some(file) = plot_file {
-        let first_mount = cuts
-            .cuts
-            .first()
-            .map(|c| c.mount.clone())
-            .unwrap_or_default();
-        let mut series = Vec::new();
-        for c in cuts.cuts.iter().filter(|c| c.mount == first_mount) {
-            series.push(FrfSeries {
-                label: format!("order {} tracked", c.order),
-                points: c.tracked.iter().map(|p| (p.rpm, p.level_db)).collect(),
-                dashed: false,
-            });
-            series.push(FrfSeries {
-                label: format!("order {} steady", c.order),
-                points: c.steady.iter().map(|p| (p.rpm, p.level_db)).collect(),
-                dashed: true,
-            });
-        }
-        plot::curves(
-            file.partial_path(),
-            &format!(
-                "{}: order cuts at {first_mount} ({} rev tracking window)",
-                args.scene.display(),
-                args.revolutions
-            ),
-            "crank speed (rpm)",
-            "transmitted acceleration level (dB re 1e-6 m/s^2)",
-            &series,
-        )
-        .map_err(|e| file.error(e))?;
-        file.commit()?;
-    }
-    if args.json {
-        print_json(&cuts)?;
-    } else if args.csv {
-        outln!("order,mount,rpm,frequency_hz,tracked_rms_m_s2,tracked_level_db,tracked_phase_deg,steady_rms_m_s2,steady_level_db,steady_phase_deg");
-        for c in &cuts.cuts {
-            for (t, s) in c.tracked.iter().zip(&c.steady) {
-                outln!(
-                    "{},{},{},{},{},{},{},{},{},{}",
-                    c.order,
-                    c.mount,
-                    t.rpm,
-                    t.frequency_hz,
-                    t.rms_m_s2,
-                    t.level_db,
-                    t.phase_deg,
-                    s.rms_m_s2,
-                    s.level_db,
-                    s.phase_deg
-                );
-            }
-        }
-    } else {
-        outln!(
-            "{}: order tracking over {} crank revolutions (bandwidth {:.3} orders)",
-            args.scene.display(),
-            cuts.revolutions,
-            cuts.bandwidth_orders
-        );
-        outln!(
-            "{:>6} {:<14} {:>8} {:>11} {:>11} {:>10} {:>10}",
-            "order",
-            "mount",
-            "rpm",
-            "tracked dB",
-            "steady dB",
-            "tracked °",
-            "steady °"
-        );
-        for c in &cuts.cuts {
-            for (t, s) in c.tracked.iter().zip(&c.steady) {
-                outln!(
-                    "{:>6} {:<14} {:>8.0} {:>11.2} {:>11.2} {:>10.1} {:>10.1}",
-                    c.order,
-                    c.mount,
-                    t.rpm,
-                    t.level_db,
-                    s.level_db,
-                    t.phase_deg,
-                    s.phase_deg
-                );
-            }
-        }
-    }
     Ok(cuts)
+}
+
+/// The figure's panels: one per order (in the order first met), each scene's tracked and
+/// steady cut of `mount` in the scene's colour.
+fn panels(args: &OrdersArgs, cuts: &OrderCuts, mount: &str) -> Vec<OrderPanel> {
+    let mut panels: Vec<OrderPanel> = Vec::new();
+    for c in cuts.cuts.iter().filter(|c| c.mount == mount) {
+        let color = args
+            .scenes
+            .iter()
+            .position(|p| p.display().to_string() == c.scene)
+            .unwrap_or(0);
+        let label = std::path::Path::new(&c.scene)
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| c.scene.clone());
+        let panel = match panels.iter().position(|p| p.order == c.order) {
+            Some(i) => &mut panels[i],
+            None => {
+                panels.push(OrderPanel {
+                    order: c.order,
+                    series: Vec::new(),
+                });
+                let last = panels.len() - 1;
+                &mut panels[last]
+            }
+        };
+        for (what, points, dashed) in [("tracked", &c.tracked, false), ("steady", &c.steady, true)]
+        {
+            panel.series.push(OrderSeries {
+                label: format!("{label} {what}"),
+                color,
+                dashed,
+                points: points
+                    .iter()
+                    .map(|p| (p.rpm, p.level_db, p.phase_deg))
+                    .collect(),
+            });
+        }
+    }
+    panels
+}
+
+fn print_csv(cuts: &OrderCuts) -> Result<()> {
+    outln!("scene,order,mount,rpm,frequency_hz,tracked_rms_m_s2,tracked_level_db,tracked_phase_deg,steady_rms_m_s2,steady_level_db,steady_phase_deg");
+    for c in &cuts.cuts {
+        let mut scene = String::new();
+        crate::record::columnar::csv_field(&c.scene, &mut scene);
+        for (t, s) in c.tracked.iter().zip(&c.steady) {
+            outln!(
+                "{scene},{},{},{},{},{},{},{},{},{},{}",
+                c.order,
+                c.mount,
+                t.rpm,
+                t.frequency_hz,
+                t.rms_m_s2,
+                t.level_db,
+                t.phase_deg,
+                s.rms_m_s2,
+                s.level_db,
+                s.phase_deg
+            );
+        }
+    }
+    Ok(())
+}
+
+fn print_table(cuts: &OrderCuts) -> Result<()> {
+    let mut scene = None;
+    for c in &cuts.cuts {
+        if scene != Some(&c.scene) {
+            scene = Some(&c.scene);
+            outln!(
+                "{}: order tracking over {} crank revolutions (bandwidth {:.3} orders)",
+                c.scene,
+                cuts.revolutions,
+                cuts.bandwidth_orders
+            );
+            outln!(
+                "{:>6} {:<14} {:>8} {:>11} {:>11} {:>10} {:>10}",
+                "order",
+                "mount",
+                "rpm",
+                "tracked dB",
+                "steady dB",
+                "tracked °",
+                "steady °"
+            );
+        }
+        for (t, s) in c.tracked.iter().zip(&c.steady) {
+            outln!(
+                "{:>6} {:<14} {:>8.0} {:>11.2} {:>11.2} {:>10.1} {:>10.1}",
+                c.order,
+                c.mount,
+                t.rpm,
+                t.level_db,
+                s.level_db,
+                t.phase_deg,
+                s.phase_deg
+            );
+        }
+    }
+    Ok(())
 }

@@ -34,6 +34,10 @@ pub struct OrderPoint {
     pub level_db: f64,
     /// Phase against `n theta`, degrees in (-180, 180].
     pub phase_deg: f64,
+    /// The phasor `A` (amplitude, m/s^2) with `a(t) = Re(A e^(i n theta(t)))`: real part.
+    pub re_m_s2: f64,
+    /// Its imaginary part, m/s^2.
+    pub im_m_s2: f64,
 }
 
 impl OrderPoint {
@@ -46,6 +50,8 @@ impl OrderPoint {
             rms_m_s2: rms,
             level_db: acceleration_level_db(rms),
             phase_deg: a.arg().to_degrees(),
+            re_m_s2: a.re,
+            im_m_s2: a.im,
         }
     }
 }

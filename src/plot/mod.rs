@@ -6,9 +6,11 @@
 
 mod campbell;
 mod disorder;
+mod orders;
 
 pub use campbell::{campbell, CampbellFigure};
 pub use disorder::disorder;
+pub use orders::{order_cuts, OrderPanel, OrderSeries};
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;

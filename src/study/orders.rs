@@ -12,6 +12,8 @@ use crate::CheckedScene;
 /// One mount's cut of one order, tracked and steady at the same speeds.
 #[derive(Debug, Clone, Serialize)]
 pub struct OrderCut {
+    /// The scene's file, as given.
+    pub scene: String,
     /// The order.
     pub order: f64,
     /// The mount's name.
@@ -34,8 +36,9 @@ pub struct OrderCuts {
 }
 
 /// The order cuts of `scene`'s run `metrics` at `speeds_rpm` (those the run passes with a
-/// whole window), for each of `orders`.
+/// whole window), for each of `orders`; `scene_name` names the scene in each cut.
 pub fn order_cuts(
+    scene_name: &str,
     scene: &CheckedScene,
     metrics: &MetricsRecorder,
     orders: &[f64],
@@ -68,6 +71,7 @@ pub fn order_cuts(
             .collect();
         for (i, (mount, tracked)) in model.mounts.iter().zip(tracked).enumerate() {
             cuts.push(OrderCut {
+                scene: scene_name.to_string(),
                 order,
                 mount: mount.name.clone(),
                 steady: speeds

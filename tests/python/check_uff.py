@@ -4,9 +4,11 @@ compares them with the same command's --json output.
     check_uff.py frf FILE.uff FRF.json        # frf --uff / --json
     check_uff.py steady FILE.uff STEADY.json  # steady --rpm-range ... --uff / --json
     check_uff.py run FILE.uff RUN.json        # run --uff / --json
+    check_uff.py orders FILE.uff ORDERS.json  # orders --uff / --json
 
 frf: each curve's complex transmissibility (JSON `real`, `imaginary`) and its frequencies;
-steady: each order's and mount's phasor (JSON `orders[k].mounts[i]`) and the speeds; run:
+steady: each order's and mount's phasor (JSON `orders[k].mounts[i]`) and the speeds; orders: each
+tracked cut's phasor (JSON `cuts[j].tracked[k]`, `re_m_s2` and `im_m_s2`) and its speeds; run:
 each mount's transmitted acceleration RMS and peak and its dynamic bottom-force RMS over the
 summary's window (its last `samples` samples), recomputed from the UFF time histories. All to
 1e-9 relative (an unevenly spaced abscissa, written in the format's E13.5, to 5e-6); the function, abscissa and ordinate type codes and the entity names are checked
@@ -107,6 +109,30 @@ def check_steady(sets, report):
     return worst
 
 
+def check_orders(sets, report):
+    cuts = report["cuts"]
+    expect("datasets", len(sets), len(cuts))
+    worst = 0.0
+    for d, c in zip(sets, cuts):
+        order, mount = c["order"], c["mount"]
+        expect("func_type", int(d["func_type"]), 27)
+        expect("ord_data_type", int(d["ord_data_type"]), 6)
+        expect("abscissa_spec_data_type", int(d["abscissa_spec_data_type"]), 19)
+        expect("ordinate_spec_data_type", int(d["ordinate_spec_data_type"]), 12)
+        expect("rsp_ent_name", d["rsp_ent_name"].strip(), mount[:10])
+        expect("rsp_node", int(d["rsp_node"]), 2)
+        if f"order {order:g}" not in d["id1"] or mount not in d["id1"]:
+            fail(f"id1 {d['id1']!r} does not name order {order} and mount {mount}")
+        if c["scene"] not in d["id3"]:
+            fail(f"id3 {d['id3']!r} does not name the scene {c['scene']}")
+        a = np.array([p["re_m_s2"] + 1j * p["im_m_s2"] for p in c["tracked"]])
+        rpm = np.array([p["rpm"] for p in c["tracked"]])
+        label = f"{c['scene']} order {order} {mount}"
+        worst = max(worst, close(label, d["data"], a))
+        close(f"{label} rpm", d["x"], rpm, abscissa_rtol(d))
+    return worst
+
+
 def check_run(sets, summary):
     mounts = summary["mounts"]
     expect("datasets", len(sets), 2 * len(mounts))
@@ -134,13 +160,14 @@ def check_run(sets, summary):
 
 
 def main():
-    if len(sys.argv) != 4 or sys.argv[1] not in ("frf", "steady", "run"):
-        fail("usage: check_uff.py frf|steady|run FILE.uff REPORT.json")
+    if len(sys.argv) != 4 or sys.argv[1] not in ("frf", "steady", "run", "orders"):
+        fail("usage: check_uff.py frf|steady|run|orders FILE.uff REPORT.json")
     kind, path, report_path = sys.argv[1:]
     with open(report_path) as fh:
         report = json.load(fh)
     sets = read(path)
-    worst = {"frf": check_frf, "steady": check_steady, "run": check_run}[kind](sets, report)
+    checks = {"frf": check_frf, "steady": check_steady, "run": check_run, "orders": check_orders}
+    worst = checks[kind](sets, report)
     spacing = sorted({"even" if int(d["abscissa_spacing"]) == 1 else "uneven" for d in sets})
     print(f"check_uff: {path}: {len(sets)} datasets of type 58 read by pyuff ({', '.join(spacing)} "
           f"abscissa), largest relative difference of the values from the JSON {worst:.2e}")

@@ -1,0 +1,140 @@
+//! Order cuts overlaid: one column per engine order, the level in dB re 1e-6 m/s^2 against
+//! crank speed on top and the phase against `n theta` in degrees below, every scene's cut
+//! in one colour (tracked solid, steady dashed).
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::{err, render, unwrapped_runs, PlotError, PlotResult, COLORS};
+use std::path::Path;
+
+/// One curve of an order cut.
+#[derive(Debug, Clone)]
+pub struct OrderSeries {
+    /// Legend label.
+    pub label: String,
+    /// The colour's index (one per scene).
+    pub color: usize,
+    /// Draw dashed (the steady solve's cut).
+    pub dashed: bool,
+    /// `(rpm, level_db, phase_deg)` per speed.
+    pub points: Vec<(f64, f64, f64)>,
+}
+
+/// The curves of one order.
+#[derive(Debug, Clone)]
+pub struct OrderPanel {
+    /// The order.
+    pub order: f64,
+    /// Its curves.
+    pub series: Vec<OrderSeries>,
+}
+
+/// Draws the order cuts into `path` (.png or .svg), one column per panel.
+pub fn order_cuts(path: &Path, title: &str, panels: &[OrderPanel]) -> PlotResult {
+    let width = 200 + 560 * panels.len().max(1) as u32;
+    render(
+        path,
+        (width, 900),
+        |root| draw(root, title, panels),
+        |root| draw(root, title, panels),
+    )
+}
+
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    title: &str,
+    panels: &[OrderPanel],
+) -> PlotResult
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(err)?;
+    let root = root.titled(title, ("sans-serif", 24)).map_err(err)?;
+    if panels.is_empty() || panels.iter().all(|p| p.series.is_empty()) {
+        return Err(PlotError::Empty);
+    }
+    let areas = root.split_evenly((2, panels.len()));
+    for (col, panel) in panels.iter().enumerate() {
+        let points = || panel.series.iter().flat_map(|s| s.points.iter());
+        let r_lo = points().map(|p| p.0).fold(f64::INFINITY, f64::min);
+        let r_hi = points().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max);
+        if !(r_lo.is_finite() && r_hi > r_lo) {
+            return Err(PlotError::Empty);
+        }
+        let levels = || points().map(|p| p.1).filter(|v| v.is_finite());
+        let y_max = levels().fold(f64::NEG_INFINITY, f64::max) + 5.0;
+        // Far below the top there is nothing to read (a cut deep in a stop band).
+        let y_min = levels().fold(f64::INFINITY, f64::min).max(y_max - 120.0) - 5.0;
+        let mut chart = ChartBuilder::on(&areas[col])
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .caption(format!("order {}", panel.order), ("sans-serif", 20))
+            .build_cartesian_2d(r_lo..r_hi, y_min..y_max)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc("crank speed (rpm)")
+            .y_desc("level (dB re 1e-6 m/s^2)")
+            .draw()
+            .map_err(err)?;
+        for s in &panel.series {
+            let color = COLORS[s.color % COLORS.len()];
+            let style = color.stroke_width(2);
+            let data: Vec<(f64, f64)> = s.points.iter().map(|p| (p.0, p.1.max(y_min))).collect();
+            let drawn = if s.dashed {
+                chart
+                    .draw_series(DashedLineSeries::new(data, 8, 5, style))
+                    .map_err(err)?
+            } else {
+                chart
+                    .draw_series(LineSeries::new(data, style))
+                    .map_err(err)?
+            };
+            // Two segments with a gap for a dashed curve, touching for a solid one.
+            let gap = if s.dashed { 4 } else { 0 };
+            drawn.label(s.label.clone()).legend(move |(x, y)| {
+                EmptyElement::at((x, y))
+                    + PathElement::new(vec![(0, 0), (10 - gap, 0)], color.stroke_width(2))
+                    + PathElement::new(vec![(10 + gap, 0), (20, 0)], color.stroke_width(2))
+            });
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::LowerRight)
+            .draw()
+            .map_err(err)?;
+
+        let mut chart = ChartBuilder::on(&areas[panels.len() + col])
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(r_lo..r_hi, -185.0..185.0)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc("crank speed (rpm)")
+            .y_desc("phase against n theta (deg)")
+            .draw()
+            .map_err(err)?;
+        for s in &panel.series {
+            let color = COLORS[s.color % COLORS.len()];
+            let style = color.stroke_width(2);
+            for run in unwrapped_runs(s.points.iter().map(|p| (p.0, p.2))) {
+                if s.dashed {
+                    chart
+                        .draw_series(DashedLineSeries::new(run, 8, 5, style))
+                        .map_err(err)?;
+                } else {
+                    chart
+                        .draw_series(LineSeries::new(run, style))
+                        .map_err(err)?;
+                }
+            }
+        }
+    }
+    root.present().map_err(err)
+}
