@@ -144,3 +144,75 @@ fn bad_outputs_are_refused_before_the_run() {
     );
     assert!(entries(dir.path()).is_empty(), "{:?}", entries(dir.path()));
 }
+
+/// The size estimates `run` refuses absurd outputs by (record::columnar, record::wav)
+/// against the real files of short runs: the CSV within 25 % (it prints each double in its
+/// shortest round-trip form, whose length varies), Parquet within 10 % and WAV within 1 %
+/// (both fixed-width). And a run whose CSV alone would be beyond the limit is refused before
+/// it starts, with the estimate.
+#[test]
+fn the_size_estimates_match_the_files_written() {
+    use mountsim::record::{columnar, wav};
+    let dir = tempfile::tempdir().expect("tempdir");
+    let p = |name: &str| dir.path().join(name).to_string_lossy().into_owned();
+    for scene in [
+        "scenes/standard-periodic-3000rpm.json",
+        "scenes/standard-plain-runup.json",
+    ] {
+        let duration_s = 0.5;
+        let out = mountsim(&[
+            "run",
+            scene,
+            "--duration",
+            &duration_s.to_string(),
+            "--quiet",
+            "--force",
+            "--csv",
+            &p("r.csv"),
+            "--parquet",
+            &p("r.parquet"),
+            "--wav",
+            &p("r.wav"),
+        ]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let checked = mountsim::load(std::path::Path::new(scene)).expect("scene");
+        let model = &checked.model;
+        let rate_hz = model.time.record_rate_hz;
+        let rows = duration_s * rate_hz;
+        let columns = columnar::column_count(
+            model.mounts.len(),
+            matches!(model.receiver, mountsim::model::Receiver::Body { .. }),
+        );
+        let size = |name: &str| {
+            std::fs::metadata(dir.path().join(name))
+                .expect("file")
+                .len() as f64
+        };
+        let csv = size("r.csv") / columnar::estimated_csv_bytes(rows, columns);
+        let parquet = size("r.parquet")
+            / columnar::estimated_parquet_bytes(rows, columns, checked.text.len());
+        let wav = size("r.wav") / wav::estimated_wav_bytes(duration_s, rate_hz);
+        eprintln!(
+            "{scene}: real / estimated size: CSV {csv:.3}, Parquet {parquet:.3}, WAV {wav:.4}"
+        );
+        assert!((0.75..=1.25).contains(&csv), "{scene}: CSV {csv}");
+        assert!((0.9..=1.1).contains(&parquet), "{scene}: Parquet {parquet}");
+        assert!((0.99..=1.01).contains(&wav), "{scene}: WAV {wav}");
+    }
+    let out = mountsim(&[
+        "run",
+        "scenes/standard-periodic-3000rpm.json",
+        "--duration",
+        "1e5",
+        "--csv",
+        &p("huge.csv"),
+    ]);
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    // 1e9 rows of 17 columns at 20 bytes a value.
+    assert!(
+        err.contains("would write about 340.0 GB (CSV 340.0 GB;"),
+        "{err}"
+    );
+    assert!(!dir.path().join("huge.csv").exists());
+}

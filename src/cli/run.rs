@@ -11,9 +11,9 @@ use super::output::{check_distinct, outln, print_json, OutputFile};
 use super::signals;
 use crate::error::{Error, Result};
 use crate::metrics::{MetricsRecorder, RunSummary, SharedMetrics};
-use crate::record::columnar::CsvRecorder;
 #[cfg(feature = "parquet")]
 use crate::record::columnar::ParquetRecorder;
+use crate::record::columnar::{self, CsvRecorder};
 use crate::record::mcap::{McapOptions, McapRecorder};
 use crate::record::wav::WavRecorder;
 use crate::record::Recorder;
@@ -125,17 +125,56 @@ fn check_run_size(
             0
         };
     let files = outputs.iter().filter(|o| o.is_some()).count();
-    let bytes = samples * values as f64 * MCAP_BYTES_PER_VALUE * files as f64;
+    // The tables and the sound have estimates of their own (record::columnar, record::wav).
+    let columns = columnar::column_count(
+        model.mounts.len(),
+        matches!(model.receiver, crate::model::Receiver::Body { .. }),
+    );
+    let scene_bytes = std::fs::metadata(&args.scene).map_or(0, |m| m.len() as usize);
+    let parts = [
+        (
+            "MCAP/Rerun",
+            samples * values as f64 * MCAP_BYTES_PER_VALUE * files as f64,
+        ),
+        (
+            "CSV",
+            args.csv
+                .as_ref()
+                .map_or(0.0, |_| columnar::estimated_csv_bytes(samples, columns)),
+        ),
+        (
+            "Parquet",
+            args.parquet.as_ref().map_or(0.0, |_| {
+                columnar::estimated_parquet_bytes(samples, columns, scene_bytes)
+            }),
+        ),
+        (
+            "WAV",
+            args.wav.as_ref().map_or(0.0, |_| {
+                crate::record::wav::estimated_wav_bytes(
+                    model.time.duration_s,
+                    model.time.record_rate_hz,
+                )
+            }),
+        ),
+    ];
+    let bytes: f64 = parts.iter().map(|p| p.1).sum();
     let gb = |b: f64| b / 1e9;
     if bytes > MAX_OUTPUT_BYTES {
+        let each: Vec<String> = parts
+            .iter()
+            .filter(|p| p.1 > 0.0)
+            .map(|(what, b)| format!("{what} {:.1} GB", gb(*b)))
+            .collect();
         return Err(Error::argument(
             "--allow-large",
             format!(
-                "{}: {:.0} s at {} Hz would write about {:.1} GB of recordings ({:.0} samples of {values} values{}; the limit is {:.0} GB); shorten --duration, or pass --allow-large if you mean it",
+                "{}: {:.0} s at {} Hz would write about {:.1} GB ({}; {:.0} samples of {values} values{}; the limit is {:.0} GB); shorten --duration, or pass --allow-large if you mean it",
                 args.scene.display(),
                 model.time.duration_s,
                 model.time.record_rate_hz,
                 gb(bytes),
+                each.join(", "),
                 samples,
                 if args.nodes { ", node displacements included" } else { "" },
                 gb(MAX_OUTPUT_BYTES)
@@ -206,12 +245,7 @@ pub fn run(args: &RunArgs) -> Result<RunSummary> {
     .filter_map(|(flag, p)| p.map(|p| (flag, p)))
     .collect();
     check_distinct(&named)?;
-    let outputs = [
-        args.mcap.as_deref(),
-        rrd_path,
-        args.csv.as_deref(),
-        args.parquet.as_deref(),
-    ];
+    let outputs = [args.mcap.as_deref(), rrd_path];
     let wav_mount = match (&args.wav, &args.wav_mount) {
         (None, _) => None,
         (Some(_), None) => Some(0),

@@ -39,6 +39,49 @@ use parquet::file::properties::{EnabledStatistics, WriterProperties};
 use super::{Recorder, RunInfo, RunOutcome, Sample};
 use crate::error::{Error, Result};
 
+/// How many columns [`column_names`] gives for `mounts` mounts.
+pub fn column_count(mounts: usize, receiver_is_body: bool) -> usize {
+    3 + 2 * mounts + if receiver_is_body { 6 } else { 3 }
+}
+
+/// CSV bytes per value, the comma or line break included: the shortest decimal that reads
+/// back to the same double is 17 to 23 characters for most values (`-6.897970391862345e-2`
+/// style), fewer for the time and a constant rpm. Measured 19.2 B on the 5 s standard
+/// periodic run-up (16.3 MB for 50,000 rows of 17 values); 20 keeps the estimate on the
+/// safe side.
+pub const CSV_BYTES_PER_VALUE: f64 = 20.0;
+
+/// The estimated size of the CSV of `rows` samples of `columns` columns, bytes (the header
+/// included): a guide for refusing absurd runs, within 25 % of the real size
+/// (tests/columnar.rs checks it on real runs).
+pub fn estimated_csv_bytes(rows: f64, columns: usize) -> f64 {
+    let header = 32.0 * columns as f64;
+    header + rows * columns as f64 * CSV_BYTES_PER_VALUE
+}
+
+/// Parquet bytes beside the values: the footer's schema and per-column-chunk metadata and
+/// statistics, the page headers, and the key-value metadata other than the scene's text
+/// (the summary of a few mounts is about 2 kB).
+const PARQUET_OVERHEAD_BYTES: f64 = 8192.0;
+
+/// Footer bytes per column and row group (its column-chunk metadata with statistics).
+const PARQUET_CHUNK_BYTES: f64 = 160.0;
+
+/// The estimated size of the Parquet file of `rows` samples of `columns` columns whose
+/// metadata holds a scene text of `scene_bytes`, bytes: 8 per value (uncompressed
+/// `DOUBLE`, plain encoding) and the metadata. Within 10 % of the real size from a few
+/// thousand rows up (tests/columnar.rs).
+pub fn estimated_parquet_bytes(rows: f64, columns: usize, scene_bytes: usize) -> f64 {
+    let row_groups = (rows / ROW_GROUP_ROWS_F64).ceil().max(1.0);
+    rows * columns as f64 * 8.0
+        + row_groups * columns as f64 * PARQUET_CHUNK_BYTES
+        + scene_bytes as f64
+        + PARQUET_OVERHEAD_BYTES
+}
+
+/// [`ROW_GROUP_ROWS`] for the estimate (also without the `parquet` feature).
+const ROW_GROUP_ROWS_F64: f64 = 65536.0;
+
 /// The column names of a run's table, from what the run declares before its first sample.
 pub fn column_names(info: &RunInfo) -> Vec<String> {
     let mut names: Vec<String> = ["time_s", "crank_angle_rad", "rpm"]
@@ -184,7 +227,7 @@ impl Recorder for CsvRecorder {
 }
 
 /// A CSV field, quoted when it holds a comma, a quote or a line break (RFC 4180).
-fn csv_field(s: &str, out: &mut String) {
+pub fn csv_field(s: &str, out: &mut String) {
     if s.contains([',', '"', '\n', '\r']) {
         out.push('"');
         out.push_str(&s.replace('"', "\"\""));
@@ -201,7 +244,7 @@ const BATCH_ROWS: usize = 8192;
 #[cfg(feature = "parquet")]
 /// Rows per Parquet row group: bounds the writer's memory (65536 rows of 17 doubles are
 /// 9 MB) whatever the run's length.
-const ROW_GROUP_ROWS: usize = 65536;
+const ROW_GROUP_ROWS: usize = ROW_GROUP_ROWS_F64 as usize;
 
 #[cfg(feature = "parquet")]
 /// Writes the run as a Parquet file of `DOUBLE` columns named by [`column_names`].

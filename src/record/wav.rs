@@ -146,6 +146,15 @@ impl Recorder for WavRecorder {
     }
 }
 
+/// The estimated size of the WAV file of a run of `duration_s` recorded at
+/// `record_rate_hz`, bytes: 2 per frame at [`audio_rate_hz`], the 44-byte header and the
+/// INFO chunk (its comment is about 300 bytes). Within 1 % of the real size for runs of a
+/// tenth of a second and more (tests/columnar.rs).
+pub fn estimated_wav_bytes(duration_s: f64, record_rate_hz: f64) -> f64 {
+    let frames = duration_s * audio_rate_hz(record_rate_hz) as f64;
+    44.0 + 2.0 * frames + 400.0
+}
+
 /// The WAV rate for a recording rate: itself when standard, else [`DEFAULT_RATE_HZ`].
 pub fn audio_rate_hz(record_rate_hz: f64) -> u32 {
     STANDARD_RATES_HZ
