@@ -11,7 +11,8 @@
 //!   clear message. (A viewer killed during a streamed run is `tests/faults/viewer.sh`, which
 //!   needs the Rerun viewer from the Python venv of the test command.)
 //! - **Signals**: SIGTERM and SIGINT during `run` leave a complete recording marked as
-//!   interrupted (exit 143 and 130); a second SIGINT stops at once and leaves no incomplete
+//!   interrupted (exit 143 and 130), a Parquet table marked likewise, and no CSV or WAV (they
+//!   have no place to say so); a second SIGINT stops at once and leaves no incomplete
 //!   file; a signal during `compare` or `design` leaves no output at all.
 //! - **Long runs**: resident memory stays flat (a 30 s run here; 600 s with `--ignored`), and
 //!   the message counts match the duration.
@@ -638,6 +639,101 @@ fn sigterm_and_sigint_during_a_run_keep_a_complete_recording_marked_interrupted(
                 file.counts
             );
         }
+    }
+}
+
+/// The Parquet file's key-value metadata and its `time_s` column, read with the parquet
+/// crate's Arrow reader.
+#[cfg(feature = "parquet")]
+fn read_parquet(path: &Path) -> (std::collections::BTreeMap<String, String>, Vec<f64>) {
+    use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+    let file = std::fs::File::open(path).expect("parquet file");
+    let builder = ParquetRecordBatchReaderBuilder::try_new(file).expect("a valid Parquet file");
+    let meta = builder
+        .metadata()
+        .file_metadata()
+        .key_value_metadata()
+        .map(|kv| {
+            kv.iter()
+                .map(|e| (e.key.clone(), e.value.clone().unwrap_or_default()))
+                .collect()
+        })
+        .unwrap_or_default();
+    let mut time_s = Vec::new();
+    for batch in builder.build().expect("reader") {
+        let batch = batch.expect("a record batch");
+        let column = batch
+            .column_by_name("time_s")
+            .expect("a time_s column")
+            .as_any()
+            .downcast_ref::<arrow_array::Float64Array>()
+            .expect("doubles")
+            .clone();
+        time_s.extend(column.values().iter().copied());
+    }
+    (meta, time_s)
+}
+
+/// The tables and the sound under a signal, as the recordings are: the Parquet file is kept,
+/// complete and marked interrupted (its metadata says when), with every sample the MCAP of
+/// the same run holds; a CSV has no place to say so and a WAV is written only at the end,
+/// so neither is left, and no temporary file either.
+#[cfg(feature = "parquet")]
+#[test]
+fn a_signal_during_a_run_keeps_the_parquet_marked_and_leaves_no_csv_or_wav() {
+    for (signal, code) in [("INT", 130), ("TERM", 143)] {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let p = |name: &str| s(&dir.path().join(name));
+        let mut child = bin()
+            .args(["run", SCENE, "--duration", "60"])
+            .arg("--mcap")
+            .arg(p("x.mcap"))
+            .arg("--parquet")
+            .arg(p("x.parquet"))
+            .arg("--csv")
+            .arg(p("x.csv"))
+            .arg("--wav")
+            .arg(p("x.wav"))
+            .stderr(Stdio::piped())
+            .stdout(Stdio::null())
+            .spawn()
+            .expect("spawn");
+        wait_for_partial(dir.path(), 1_000_000, &mut child);
+        kill(&child, signal);
+        let (status, err) = output_of(child, Duration::from_secs(30));
+        assert_eq!(status.code(), Some(code), "SIG{signal}: {err}");
+        assert_eq!(entries(dir.path()), ["x.mcap", "x.parquet"], "{err}");
+        for gone in ["x.csv", "x.wav"] {
+            assert!(
+                err.contains(&format!(
+                    "{}: not written whole, so not kept; no file was left",
+                    p(gone)
+                )),
+                "{gone}: {err}"
+            );
+        }
+        let mcap = McapFile::read(&dir.path().join("x.mcap")).expect("a valid MCAP");
+        assert_eq!(mcap.status(), "interrupted");
+        let (meta, time_s) = read_parquet(&dir.path().join("x.parquet"));
+        assert_eq!(meta["mountsim.status"], "interrupted", "{meta:?}");
+        assert!(!meta.contains_key("mountsim.summary"), "{meta:?}");
+        // The same samples as the MCAP's, from t = 0 in steps of the recording period up to
+        // the time the metadata gives.
+        assert_eq!(time_s.len() as u64, mcap.counts["/engine/state"]);
+        assert!(time_s.len() > 1000, "{} rows", time_s.len());
+        for (k, t) in time_s.iter().enumerate() {
+            assert!((t - k as f64 * 1e-4).abs() < 1e-9, "row {k}: t = {t}");
+        }
+        let stopped: f64 = meta["mountsim.status_detail"]
+            .trim_start_matches("at t = ")
+            .trim_end_matches(" s")
+            .parse()
+            .expect("a time");
+        let last = time_s.last().copied().unwrap_or(f64::NAN);
+        assert!(
+            (stopped - last).abs() <= 1e-4 + 1e-9,
+            "stopped {stopped}, last row {last}"
+        );
     }
 }
 
