@@ -14,8 +14,8 @@ with readers mountsim did not write (pandas, pyarrow, Python's `wave`, the `mcap
   samples times it are the MCAP's transmitted acceleration of the mount, linearly
   interpolated at the WAV's instants (numpy), within half a quantisation step.
 
-It prints the file sizes and the read times of each format against the MCAP's (a report,
-not a check), then one line "check_columnar: OK: ..." or "check_columnar: FAIL: ..." on
+It prints the file sizes and the read times (wall clock and the process's CPU time) of each
+format against the MCAP's (a report, not a check), then one line "check_columnar: OK: ..." or "check_columnar: FAIL: ..." on
 stderr with status 1.
 """
 
@@ -25,6 +25,18 @@ import os
 import sys
 import time
 import wave
+
+
+def clock():
+    """Wall-clock and CPU time of the process now, s."""
+    return time.perf_counter(), time.process_time()
+
+
+def since(t0):
+    """Wall-clock and CPU time since `t0` (from `clock`), s. The CPU time (all threads of
+    the process) is the steadier figure on a loaded machine."""
+    wall, cpu = clock()
+    return wall - t0[0], cpu - t0[1]
 
 
 class CheckError(Exception):
@@ -108,7 +120,7 @@ def compare_table(label, names, got_columns, got, expected):
 def check_wav(path, expected, mount, timings):
     import numpy as np
 
-    t0 = time.perf_counter()
+    t0 = clock()
     with wave.open(path, "rb") as w:
         channels, width, rate, frames = (
             w.getnchannels(),
@@ -117,7 +129,7 @@ def check_wav(path, expected, mount, timings):
             w.getnframes(),
         )
         raw = w.readframes(frames)
-    timings["wav"] = time.perf_counter() - t0
+    timings["wav"] = since(t0)
     if channels != 1 or width != 2:
         raise CheckError(f"{path}: {channels} channels of {8 * width} bits, expected mono 16-bit")
     if rate not in (8000, 11025, 16000, 22050, 32000, 44100, 48000, 96000):
@@ -182,19 +194,19 @@ def main():
         import pyarrow.parquet as pq
 
         timings = {}
-        t0 = time.perf_counter()
+        t0 = clock()
         read_mcap_two_topics(args.mcap)
-        timings["mcap (two topics)"] = time.perf_counter() - t0
-        t0 = time.perf_counter()
+        timings["mcap (two topics)"] = since(t0)
+        t0 = clock()
         names, expected, mounts = read_mcap(args.mcap)
-        timings["mcap (every sample column)"] = time.perf_counter() - t0
+        timings["mcap (every sample column)"] = since(t0)
         if not mounts:
             raise CheckError(f"{args.mcap}: no /mounts/<name>/transmitted channel")
         done = []
         if args.parquet:
-            t0 = time.perf_counter()
+            t0 = clock()
             table = pq.read_table(args.parquet)
-            timings["parquet (pyarrow, all columns)"] = time.perf_counter() - t0
+            timings["parquet (pyarrow, all columns)"] = since(t0)
             file_meta = pq.ParquetFile(args.parquet).metadata.metadata or {}
             meta = {k.decode(): v.decode() for k, v in file_meta.items()}
             if meta.get("mountsim.status") != "completed":
@@ -206,16 +218,16 @@ def main():
                 {n: table.column(n).to_pylist() for n in table.column_names},
                 expected,
             )
-            t0 = time.perf_counter()
+            t0 = clock()
             frame = pd.read_parquet(args.parquet, columns=[names[3], "rpm"])
-            timings["parquet (pandas, two columns)"] = time.perf_counter() - t0
+            timings["parquet (pandas, two columns)"] = since(t0)
             if frame.shape != (len(expected["time_s"]), 2):
                 raise CheckError(f"{args.parquet}: pandas reads {frame.shape}")
             done.append(f"parquet {table.num_rows} rows x {table.num_columns} columns equal")
         if args.csv:
-            t0 = time.perf_counter()
+            t0 = clock()
             frame = pd.read_csv(args.csv, float_precision="round_trip")
-            timings["csv (pandas, all columns)"] = time.perf_counter() - t0
+            timings["csv (pandas, all columns)"] = since(t0)
             compare_table(
                 args.csv,
                 names,
@@ -229,8 +241,8 @@ def main():
         for path in [args.mcap, args.csv, args.parquet, args.wav]:
             if path:
                 print(f"size {os.path.getsize(path) / 1e6:10.3f} MB  {path}")
-        for what, s in timings.items():
-            print(f"read {s:10.4f} s   {what}")
+        for what, (wall, cpu) in timings.items():
+            print(f"read {wall:10.4f} s wall {cpu:10.4f} s CPU   {what}")
         print(f"check_columnar: OK: {'; '.join(done)} (against {args.mcap})", file=sys.stderr)
     except (CheckError, KeyError, ValueError, OSError) as e:
         print(f"check_columnar: FAIL: {e}", file=sys.stderr)
