@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use mountsim::design::candidate::{first_surge_hz, model_with_mount};
-use mountsim::design::objective::{adaptive_rpm_grid, resonances};
+use mountsim::design::objective::{adaptive_rpm_grid, grid_reach_hz, resonances};
 use mountsim::design::search::evaluate_mount;
 use mountsim::design::{read_design_spec, uniform_rpm_grid, Design, Objective, RpmCurve};
 use mountsim::linear::LinearModel;
@@ -157,7 +157,7 @@ fn the_adaptive_rpm_grid_resolves_the_resonance_crossings() {
     let (_, model) = model_with_mount(&problem, &fig10.mount).expect("a model");
     let linear = LinearModel::assemble(&model);
     let orders = orders_of(&problem.objective);
-    let res = resonances(&linear);
+    let res = resonances(&linear, grid_reach_hz(6000.0, &orders));
     let narrowest = res
         .iter()
         .filter(|(f, _)| *f > 100.0 && *f < 600.0)
@@ -180,6 +180,182 @@ fn the_adaptive_rpm_grid_resolves_the_resonance_crossings() {
         err(coarse) > 10.0 * err(adaptive),
         "{coarse} {adaptive} {reference}"
     );
+}
+
+/// The resonances of a viscoelastic model (each mode at its own frequency, interpolated in
+/// the stiffness parameter) against `modes`' own per-mode fixed-point iteration with an
+/// eigen solve per step, on the viscoelastic standard scene: every mode below 700 Hz, its
+/// frequency within 1e-6 and its damping ratio within 1e-4 relative (absolute below a
+/// ratio of 1e-6).
+#[test]
+fn viscoelastic_resonances_are_the_modes_at_their_own_frequency() {
+    let (model, _) = mountsim::load_scene(&at_root("scenes/standard-periodic-ve-3000rpm.json"))
+        .expect("the scene loads");
+    let linear = LinearModel::assemble(&model);
+    assert!(mountsim::design::objective::single_law(&linear).is_some());
+    let fast = resonances(&linear, 700.0);
+    let exact: Vec<(f64, f64)> = linear
+        .modes_below(700.0)
+        .into_iter()
+        .filter(|m| m.0 > 0.0)
+        .map(|m| (m.0, m.1))
+        .collect();
+    assert_eq!(fast.len(), exact.len());
+    assert!(exact.len() >= 20);
+    let (mut worst_f, mut worst_zeta) = (0.0f64, 0.0f64);
+    for ((f, z), (g, y)) in fast.iter().zip(&exact) {
+        worst_f = worst_f.max((f / g - 1.0).abs());
+        // Modes without damping (zeta at rounding level) are compared absolutely.
+        let zeta_error = (z - y).abs() / y.max(1e-6);
+        worst_zeta = worst_zeta.max(zeta_error);
+        assert!((f / g - 1.0).abs() < 1e-6, "{f} Hz against {g} Hz");
+        assert!(zeta_error < 1e-4, "{g} Hz: zeta {z} against {y}");
+    }
+    eprintln!(
+        "{} modes below 700 Hz: frequencies within {worst_f:.1e}, damping ratios within {worst_zeta:.1e}",
+        exact.len()
+    );
+}
+
+/// A resonance peak of a sampled curve: its speed, value and half-power half-width (half the
+/// distance between the speeds where the curve falls to `1 / sqrt 2` of the peak, walking
+/// down from it on each side). Local maxima that do not fall that far on both sides before
+/// rising again (shoulders, the ends of the range) are not resonance peaks.
+fn half_power_peaks(rpm: &[f64], y: &[f64]) -> Vec<(f64, f64, f64)> {
+    let mut peaks = Vec::new();
+    for i in 1..y.len() - 1 {
+        if !(y[i] > y[i - 1] && y[i] >= y[i + 1]) {
+            continue;
+        }
+        let half = y[i] / std::f64::consts::SQRT_2;
+        let mut lo = i;
+        while lo > 0 && y[lo - 1] <= y[lo] && y[lo] >= half {
+            lo -= 1;
+        }
+        let mut hi = i;
+        while hi + 1 < y.len() && y[hi + 1] <= y[hi] && y[hi] >= half {
+            hi += 1;
+        }
+        if y[lo] < half && y[hi] < half {
+            peaks.push((rpm[i], y[i], 0.5 * (rpm[hi] - rpm[lo])));
+        }
+    }
+    peaks
+}
+
+/// With viscoelastic rubber the response peaks where an order meets a mode at the mode's own
+/// frequency: the storage stiffness there is above the relaxed one, so the relaxed model's
+/// modes lie too low (the fig10 mount's first surge mode by 13 %, some ten half-power widths).
+/// The adaptive grid of the viscoelastic design study, on a 500 rpm base so that only its
+/// added points can resolve a peak, against the steady solve on a 2 rpm grid (the peaks'
+/// half-power half-widths are 66 rpm and more, so it places them to 1 rpm): every
+/// resonance peak of every order's transmitted RMS (1000 to 6000 rpm) has a grid point within
+/// a quarter of its measured half-power half-width, and the largest grid value in the peak
+/// within 2 % of it. The grid of the relaxed modes misses at least one.
+#[test]
+fn the_adaptive_rpm_grid_brackets_the_viscoelastic_peaks() {
+    use rayon::prelude::*;
+    let problem = read_design_spec(&at_root("scenes/design-standard-ve.json")).expect("the spec");
+    let orders = orders_of(&problem.objective);
+    let (rpm_min, rpm_max) = (1000.0, 6000.0);
+    for baseline in &problem.baselines {
+        let (_, model) = model_with_mount(&problem, &baseline.mount).expect("a model");
+        let linear = LinearModel::assemble(&model);
+        assert!(!linear.viscoelastic.is_empty(), "{}", baseline.label);
+        let started = std::time::Instant::now();
+        let res = resonances(&linear, grid_reach_hz(rpm_max, &orders));
+        eprintln!(
+            "{}: {} resonances below {} Hz in {:.2?} ({} coordinates)",
+            baseline.label,
+            res.len(),
+            grid_reach_hz(rpm_max, &orders),
+            started.elapsed(),
+            linear.mass.nrows()
+        );
+        let relaxed: Vec<(f64, f64)> = linear
+            .modes()
+            .into_iter()
+            .filter(|m| m.0 > 0.0)
+            .map(|m| (m.0, m.1))
+            .collect();
+        let grid = adaptive_rpm_grid(rpm_min, rpm_max, &orders, &res, 500.0, 4);
+        let relaxed_grid = adaptive_rpm_grid(rpm_min, rpm_max, &orders, &relaxed, 500.0, 4);
+
+        let fine = uniform_rpm_grid(rpm_min, rpm_max, 2.0);
+        let per_order = |rpm: &[f64]| -> Vec<Vec<f64>> {
+            let points: Vec<_> = rpm.par_iter().map(|&r| linear.steady(&model, r)).collect();
+            orders
+                .iter()
+                .map(|&n| {
+                    points
+                        .iter()
+                        .map(|p| {
+                            let o = p.orders.iter().find(|o| o.order == n).expect("order");
+                            mountsim::metrics::rms_over_mounts(
+                                o.transmitted_m_s2.iter().map(|a| 0.5 * a.norm_sqr()),
+                            )
+                        })
+                        .collect()
+                })
+                .collect()
+        };
+        let reference = per_order(&fine);
+        let on_grid = per_order(&grid);
+        let on_relaxed = per_order(&relaxed_grid);
+        let mut peaks = 0;
+        let mut relaxed_misses = 0;
+        for (k, n) in orders.iter().enumerate() {
+            for (at, peak, width) in half_power_peaks(&fine, &reference[k]) {
+                peaks += 1;
+                let resolved = |g: &[f64], y: &[f64]| {
+                    let nearest = g
+                        .iter()
+                        .map(|r| (r - at).abs())
+                        .fold(f64::INFINITY, f64::min);
+                    let best = g
+                        .iter()
+                        .zip(y)
+                        .filter(|(r, _)| (*r - at).abs() <= width)
+                        .map(|(_, v)| *v)
+                        .fold(0.0, f64::max);
+                    (nearest, best / peak)
+                };
+                let (nearest, ratio) = resolved(&grid, &on_grid[k]);
+                let (relaxed_nearest, relaxed_ratio) = resolved(&relaxed_grid, &on_relaxed[k]);
+                eprintln!(
+                    "{}: order {n} peak at {at:.1} rpm (half-width {width:.1} rpm): nearest point \
+                     {nearest:.2} rpm, {:.2} % of the peak; relaxed modes' grid {relaxed_nearest:.1} \
+                     rpm, {:.1} %",
+                    baseline.label,
+                    100.0 * ratio,
+                    100.0 * relaxed_ratio
+                );
+                assert!(
+                    nearest <= 0.25 * width,
+                    "{}: order {n} peak at {at} rpm: nearest point {nearest} rpm, half-width {width}",
+                    baseline.label
+                );
+                assert!(
+                    ratio > 0.98,
+                    "{}: order {n} at {at} rpm: {ratio}",
+                    baseline.label
+                );
+                if relaxed_nearest > 0.25 * width || relaxed_ratio <= 0.98 {
+                    relaxed_misses += 1;
+                }
+            }
+        }
+        eprintln!(
+            "{}: {peaks} peaks, the relaxed modes' grid misses {relaxed_misses}",
+            baseline.label
+        );
+        if baseline.label.starts_with("fig10") {
+            assert!(
+                peaks >= 2 && relaxed_misses >= 1,
+                "{peaks} {relaxed_misses}"
+            );
+        }
+    }
 }
 
 /// The first surge frequency of a plain rod with both ends held is `c / (2 L)`.

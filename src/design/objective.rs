@@ -6,19 +6,160 @@ use serde::{Deserialize, Serialize};
 
 use super::spec::Objective;
 use crate::linear::LinearModel;
+use crate::linear::{MODE_MAX_ITERATIONS, MODE_TOLERANCE};
+use crate::material::PronySeries;
 use crate::model::Model;
 use crate::mount::Mount;
 use crate::tmm::{stop_bands, Damping};
 
 /// The resonances the rpm grid must resolve: `(frequency_hz, damping_ratio)` of each mode
 /// of the linear model.
-pub fn resonances(linear: &LinearModel) -> Vec<(f64, f64)> {
+///
+/// Without viscoelastic springs these are every mode of [`LinearModel::modes`]. With them,
+/// the relaxed model's modes lie below the response's peaks (the storage stiffness rises
+/// with frequency: the fig10 mount's first surge mode is at about 116 Hz relaxed, 133 Hz at
+/// its own frequency), so each mode up to `f_max_hz` is taken at its own frequency, the
+/// fixed point `f = f_i(K(f))` that `modes` iterates ([`LinearModel::modes_below`]), with
+/// its damping ratio from the loss there.
+///
+/// Iterating every mode with an eigen solve per step costs a minute for a design candidate
+/// (48 modes below 3 kHz, some 270 coordinates), so when every viscoelastic spring follows
+/// one law up to a scale (one material, [`single_law`]) the stiffness is a straight line in
+/// one number: `K(f) = K0 + sigma(f) D`, `D = K(f_max) - K0`, `sigma = s(f) / s(f_max)`,
+/// `s = E'(f) / E_inf - 1`, which rises from 0 to 1 up to `f_max`; and the damping is
+/// `C(f) = C0 + l(f) / (omega s(f_max)) D` with `l = E''(f) / E_inf`. Each mode's `omega^2`
+/// and its quadratic forms `phi^T C0 phi` and `phi^T D phi` (mass-normalised) are smooth in
+/// `sigma`: they are evaluated at [`RESONANCE_NODES`] Chebyshev-Lobatto nodes on `[0, 1]`
+/// and interpolated (barycentric Lagrange), and the fixed point is solved on the
+/// interpolant. Against the per-mode iteration on the viscoelastic standard scene see
+/// `tests/design.rs`. Otherwise (several laws) each mode is iterated.
+pub fn resonances(linear: &LinearModel, f_max_hz: f64) -> Vec<(f64, f64)> {
+    if linear.viscoelastic.is_empty() {
+        return linear
+            .modes()
+            .into_iter()
+            .filter(|(f, _, _)| *f > 0.0)
+            .map(|(f, z, _)| (f, z))
+            .collect();
+    }
+    let Some(shape) = single_law(linear) else {
+        return linear
+            .modes_below(f_max_hz)
+            .into_iter()
+            .filter(|(f, _, _, _)| *f > 0.0)
+            .map(|(f, z, _, _)| (f, z))
+            .collect();
+    };
+    let tau = std::f64::consts::TAU;
+    let storage_excess = |f: f64| shape.complex_modulus_pa(tau * f).re - 1.0;
+    let s_max = storage_excess(f_max_hz);
+    if s_max <= 0.0 {
+        return Vec::new();
+    }
+    let k0 = &linear.stiffness;
+    let c0 = &linear.damping;
+    let d = linear.matrices_at(tau * f_max_hz).0 - k0;
+    let n = RESONANCE_NODES;
+    let nodes: Vec<f64> = (0..n)
+        .map(|k| 0.5 * (1.0 - (std::f64::consts::PI * k as f64 / (n - 1) as f64).cos()))
+        .collect();
+    // Per node, per mode: (omega^2, phi^T C0 phi, phi^T D phi), phi mass-normalised.
+    let at_nodes: Vec<Vec<[f64; 3]>> = nodes
+        .iter()
+        .map(|&sigma| {
+            let k = k0 + &d * sigma;
+            linear
+                .modes_with(&k, c0)
+                .into_iter()
+                .map(|(f, _, phi)| {
+                    let m = phi.dot(&(&linear.mass * &phi));
+                    let w = tau * f;
+                    [w * w, phi.dot(&(c0 * &phi)) / m, phi.dot(&(&d * &phi)) / m]
+                })
+                .collect()
+        })
+        .collect();
+    let modes = at_nodes.iter().map(Vec::len).min().unwrap_or(0);
+    let mut out = Vec::new();
+    for (i, at_zero) in at_nodes[0].iter().enumerate().take(modes) {
+        let relaxed = at_zero[0].max(0.0).sqrt() / tau;
+        if !(relaxed > 0.0 && relaxed <= f_max_hz) {
+            continue;
+        }
+        let value = |sigma: f64, q: usize| barycentric(&nodes, |k| at_nodes[k][i][q], sigma);
+        let mut f = relaxed;
+        for _ in 0..MODE_MAX_ITERATIONS {
+            let sigma = (storage_excess(f) / s_max).clamp(0.0, 1.0);
+            let next = value(sigma, 0).max(0.0).sqrt() / tau;
+            let change = (next - f).abs() / f.max(f64::MIN_POSITIVE);
+            f = next;
+            if change < MODE_TOLERANCE {
+                break;
+            }
+        }
+        if !(f > 0.0 && f <= f_max_hz) {
+            continue;
+        }
+        let w = tau * f;
+        let sigma = (storage_excess(f) / s_max).clamp(0.0, 1.0);
+        let loss = shape.complex_modulus_pa(w).im;
+        let zeta = (value(sigma, 1) + loss / (w * s_max) * value(sigma, 2)) / (2.0 * w);
+        out.push((f, zeta));
+    }
+    out
+}
+
+/// The Chebyshev-Lobatto nodes of [`resonances`]' interpolation in the stiffness parameter:
+/// six eigen solves in all (the first is the relaxed model's).
+pub const RESONANCE_NODES: usize = 6;
+
+/// The law every viscoelastic spring of the model follows up to a scale, normalised to a
+/// relaxed modulus of 1, or `None` if they follow different laws (moduli relative to the
+/// relaxed one and relaxation times equal to 1e-12 relative).
+pub fn single_law(linear: &LinearModel) -> Option<PronySeries> {
+    let first = linear.viscoelastic.first()?;
+    let shape = first.law.scaled(1.0 / first.law.relaxed_modulus_pa);
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(b.abs());
     linear
-        .modes()
-        .into_iter()
-        .filter(|(f, _, _)| *f > 0.0)
-        .map(|(f, z, _)| (f, z))
-        .collect()
+        .viscoelastic
+        .iter()
+        .all(|v| {
+            v.law.terms.len() == shape.terms.len()
+                && v.law.terms.iter().zip(&shape.terms).all(|(t, u)| {
+                    close(t.modulus_pa / v.law.relaxed_modulus_pa, u.modulus_pa)
+                        && close(t.relaxation_time_s, u.relaxation_time_s)
+                })
+        })
+        .then_some(shape)
+}
+
+/// The barycentric Lagrange interpolant through `values(k)` at the Chebyshev-Lobatto
+/// `nodes`, at `x` (weights `(-1)^k`, halved at the ends; Berrut and Trefethen, SIAM Review
+/// 46, 2004).
+fn barycentric(nodes: &[f64], values: impl Fn(usize) -> f64, x: f64) -> f64 {
+    let last = nodes.len() - 1;
+    let (mut numerator, mut denominator) = (0.0, 0.0);
+    for (k, &node) in nodes.iter().enumerate() {
+        if x == node {
+            return values(k);
+        }
+        let mut weight = if k % 2 == 0 { 1.0 } else { -1.0 };
+        if k == 0 || k == last {
+            weight *= 0.5;
+        }
+        let term = weight / (x - node);
+        numerator += term * values(k);
+        denominator += term;
+    }
+    numerator / denominator
+}
+
+/// The highest mode frequency that can add points to [`adaptive_rpm_grid`] over speeds up to
+/// `rpm_max` and the given orders, for damping ratios below 0.2 (a crossing adds points
+/// when `rpm_r (1 - 4 zeta) <= rpm_max`): five times the highest excited frequency, Hz.
+pub fn grid_reach_hz(rpm_max: f64, orders: &[f64]) -> f64 {
+    let highest_order = orders.iter().copied().fold(0.0, f64::max);
+    5.0 * highest_order * rpm_max / 60.0
 }
 
 /// The rpm grid of the objective: uniform at `base_step_rpm`, plus, around every speed at
@@ -183,7 +324,7 @@ pub fn adaptive_rms_m_s2(
         rpm_min,
         rpm_max,
         grid_orders,
-        &resonances(linear),
+        &resonances(linear, grid_reach_hz(rpm_max, grid_orders)),
         base_step_rpm,
         points_per_half_width,
     );

@@ -13,7 +13,7 @@ use super::candidate::{
     binding, dimensions, model_with_mount, scene_with_mount, variables_at_bounds,
 };
 use super::explain::{comparison, dynamics, order_ranges, MountDynamics, OrderRange};
-use super::objective::{adaptive_rpm_grid, resonances, uniform_rpm_grid, RpmCurve};
+use super::objective::{adaptive_rpm_grid, grid_reach_hz, resonances, uniform_rpm_grid, RpmCurve};
 use super::search::{
     binding_when_infeasible, evaluate_baselines, most_common_error, rank, refine,
     refinement_starts, Candidates, Evaluation,
@@ -334,7 +334,7 @@ fn confirmed_curve(problem: &DesignProblem, mount: &MountFile) -> Result<Option<
         *rpm_min,
         *rpm_max,
         orders,
-        &resonances(&linear),
+        &resonances(&linear, grid_reach_hz(*rpm_max, orders)),
         problem.search.confirm_step_rpm,
         problem.search.points_per_half_width,
     ));

@@ -557,6 +557,16 @@ impl LinearModel {
         self.modes_of(&self.stiffness, &self.damping)
     }
 
+    /// The natural modes of `(stiffness, M)`, with modal damping ratios from `damping`, as
+    /// [`LinearModel::modes`] computes them for the model's own matrices.
+    pub fn modes_with(
+        &self,
+        stiffness: &DMatrix<f64>,
+        damping: &DMatrix<f64>,
+    ) -> Vec<(f64, f64, DVector<f64>)> {
+        self.modes_of(stiffness, damping)
+    }
+
     fn modes_of(
         &self,
         stiffness: &DMatrix<f64>,
