@@ -1,7 +1,8 @@
 //! Speed of the scene-level computations on the standard scene: the time-domain step loop
 //! (rapier bodies and symplectic chains, with the metrics recorded) and the steady solve, each
 //! for the viscous rubber and the viscoelastic one (five Maxwell branches per rubber
-//! element), side by side.
+//! element), side by side; and a whole 2 s key-off on the standard periodic scene with
+//! snubbers beside the same key-off without them.
 
 use std::path::Path;
 
@@ -54,6 +55,44 @@ fn simulation(c: &mut Criterion) {
                 sim::run(&short, &mut recorders, &RunOptions::default(), &mut || {
                     serde_json::Value::Null
                 })
+                .expect("runs");
+                std::hint::black_box(metrics.summary())
+            })
+        });
+    }
+    group.finish();
+
+    // The key-off, 2 simulated seconds per iteration, from the static balance as `run`
+    // starts it: with the four snubbers (contact forces, events and the metrics' contact
+    // counts) and without them.
+    let keyoff = [
+        (
+            "keyoff_snubbers_2s",
+            "scenes/snubbers/standard-periodic-keyoff-snubbers.json",
+        ),
+        (
+            "keyoff_linear_2s",
+            "scenes/snubbers/standard-periodic-keyoff-linear.json",
+        ),
+    ];
+    let mut group = c.benchmark_group("keyoff");
+    group.sample_size(10);
+    group.throughput(Throughput::Elements(100_000));
+    for (name, path) in keyoff {
+        let checked = mountsim::load(Path::new(path)).expect("shipped scene");
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                let mut metrics =
+                    MetricsRecorder::summary_only(checked.model.time.metrics_from_s, vec![])
+                        .with_snubbers(&checked.model);
+                let mut recorders: Vec<&mut dyn Recorder> = vec![&mut metrics];
+                sim::run_from(
+                    &checked.model,
+                    &checked.equilibrium,
+                    &mut recorders,
+                    &RunOptions::default(),
+                    &mut || serde_json::Value::Null,
+                )
                 .expect("runs");
                 std::hint::black_box(metrics.summary())
             })

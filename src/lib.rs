@@ -120,6 +120,28 @@ pub fn load(path: &Path) -> Result<CheckedScene> {
             ),
         ));
     }
+    let contacts: Vec<(usize, f64)> = model
+        .mounts
+        .iter()
+        .enumerate()
+        .filter_map(|(i, m)| m.snubber.map(|s| (i, s.contact_stiffness_n_m)))
+        .collect();
+    if !contacts.is_empty() {
+        let closed_dt = linear
+            .stable_body_step_with_contacts(&contacts)
+            .map_err(|e| Error::field(path, "time.dt_s", e.to_string()))?;
+        if model.time.dt_s > closed_dt {
+            return Err(Error::field(
+                path,
+                "time.dt_s",
+                format!(
+                    "{} s is above the stable step of the bodies with every snubber closed, {} s (lower the step or the contact_stiffness_n_m)",
+                    model.time.dt_s,
+                    format_rounded_down(closed_dt)
+                ),
+            ));
+        }
+    }
     let h = model.time.dt_s / model.time.chain_substeps as f64;
     if h > chain_dt {
         return Err(Error::field(

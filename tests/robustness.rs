@@ -495,6 +495,7 @@ fn build_scene(
             lumping: mounts[k].2.clone(),
             lateral_stiffness_n_m: layout.lateral_stiffness_n_m,
             damping_reference_hz: layout.damping_reference_hz,
+            snubber: None,
         });
     }
     let receiver = match &layout.receiver {

@@ -27,6 +27,14 @@ fi
   jsonschema==4.26.0
 "$venv/bin/python" tests/python/check_mcap.py target/test-recordings/standard.mcap --expect-mounts 4
 
+# The snubber key-off of tests/snubber.rs: its contact events as MCAP messages and Rerun text logs.
+"$venv/bin/python" tests/python/check_mcap.py target/test-recordings/snubbers.mcap --expect-mounts 4 \
+  --expect-topic /snubbers/contacts
+if [ -f target/test-recordings/snubbers.rrd ]; then
+  "$venv/bin/python" tests/python/check_rrd.py target/test-recordings/snubbers.rrd \
+    --expect-entity mounts/front_left/transmitted --expect-entity mounts/front_left/contacts
+fi
+
 # The Foxglove 3D channels (/tf, /scene) of real runs, validated against Foxglove's own JSON
 # Schemas (npm @foxglove/schemas, read with node from its jsonschema module).
 npm install --prefix target/foxglove-schemas --no-audit --no-fund --silent @foxglove/schemas@2.1.0

@@ -344,10 +344,10 @@ pub fn run(args: &RunArgs) -> Result<RunSummary> {
         ));
     }
     // Only the summary is kept: memory stays flat however long the run.
-    let mut metrics = SharedMetrics::new(MetricsRecorder::summary_only(
-        model.time.metrics_from_s,
-        model.warnings.clone(),
-    ));
+    let mut metrics = SharedMetrics::new(
+        MetricsRecorder::summary_only(model.time.metrics_from_s, model.warnings.clone())
+            .with_snubbers(&model),
+    );
     let reader = metrics.clone();
     let mut mcap = match &mcap_file {
         Some(f) => {
@@ -638,5 +638,16 @@ fn print_summary(scene: &str, s: &RunSummary) -> Result<()> {
     }
     outln!("{:<16} {:>16.6e}", "all mounts", s.transmitted_rms_m_s2);
     outln!("{:<16} {:>16.6e}", "engine", s.engine_rms_m_s2);
+    for n in &s.snubbers {
+        for (side, c) in [("compression", &n.compression), ("rebound", &n.rebound)] {
+            outln!(
+                "snubber {:<16} {side:<11} {} contacts, peak force {:.4e} N, closed {:.4e} s",
+                n.mount,
+                c.contacts,
+                c.peak_force_n,
+                c.closed_s
+            );
+        }
+    }
     Ok(())
 }

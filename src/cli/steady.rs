@@ -10,6 +10,7 @@ use serde::Serialize;
 use super::output::{outln, print_json, OutputFile};
 use crate::decoupling::{self, EnergyShares};
 use crate::error::{Error, Result};
+use crate::linear::clearance::closed_stops;
 use crate::linear::{LinearModel, SteadyPoint};
 use crate::metrics::{acceleration_level_db, rms_over_mounts};
 use crate::model::{Model, RotorKind};
@@ -257,6 +258,30 @@ pub fn parse_rpm_range(s: &str) -> Result<Vec<f64>> {
     Ok((0..=n).map(|i| from + step * i as f64).collect())
 }
 
+/// The stops the linear steady state would close anywhere in the scene's own speed range
+/// (from its lowest to its highest speed, every 50 rpm and at both ends).
+fn closed_in_operating_range(
+    model: &Model,
+    linear: &LinearModel,
+) -> Vec<crate::linear::clearance::ClosedStop> {
+    if model.mounts.iter().all(|m| m.snubber.is_none()) {
+        return Vec::new();
+    }
+    let (low, high) = model.speed.rpm_range();
+    let steps = ((high - low) / 50.0).ceil().max(0.0) as usize;
+    let points: Vec<SteadyPoint> = (0..=steps)
+        .map(|i| {
+            let rpm = if steps == 0 {
+                low
+            } else {
+                low + (high - low) * i as f64 / steps as f64
+            };
+            linear.steady(model, rpm)
+        })
+        .collect();
+    closed_stops(model, linear, &points)
+}
+
 /// Runs `mountsim steady`.
 pub fn run(args: &SteadyArgs) -> Result<()> {
     let rpms = match (&args.rpm, &args.rpm_range) {
@@ -297,10 +322,12 @@ pub fn run(args: &SteadyArgs) -> Result<()> {
         None => None,
     };
     let crate::CheckedScene { model, linear, .. } = crate::load(&args.scene)?;
-    let reports: Vec<SteadyReport> = rpms
-        .iter()
-        .map(|&r| report(&model, &linear.steady(&model, r)))
-        .collect();
+    let points: Vec<SteadyPoint> = rpms.iter().map(|&r| linear.steady(&model, r)).collect();
+    let closed = closed_stops(&model, &linear, &points);
+    for c in &closed {
+        eprintln!("warning: {}: {}", args.scene.display(), c.describe());
+    }
+    let reports: Vec<SteadyReport> = points.iter().map(|p| report(&model, p)).collect();
     if let Some(file) = plot_file {
         let mut series = vec![FrfSeries {
             label: "all orders".into(),
@@ -343,7 +370,11 @@ pub fn run(args: &SteadyArgs) -> Result<()> {
         eprintln!("wrote {}", path.display());
     }
     if args.json {
-        print_json(&serde_json::json!({ "points": reports }))?;
+        if closed.is_empty() {
+            print_json(&serde_json::json!({ "points": reports }))?;
+        } else {
+            print_json(&serde_json::json!({ "points": reports, "closed_snubbers": closed }))?;
+        }
     } else if args.csv {
         print_steady_csv(&model, &reports)?;
     } else {
@@ -694,6 +725,13 @@ pub fn run_modes(args: &ModesArgs) -> Result<()> {
         ));
     }
     let crate::CheckedScene { model, linear, .. } = crate::load(&args.scene)?;
+    for c in closed_in_operating_range(&model, &linear) {
+        eprintln!(
+            "warning: {}: {} (the modes are those with every stop open)",
+            args.scene.display(),
+            c.describe()
+        );
+    }
     let axis = match args.torque_axis {
         Some(AxisArg(a)) => (a, "--torque-axis".to_string()),
         None => scene_torque_axis(&model),

@@ -36,6 +36,7 @@
 //! exponential branch update is unconditionally stable, and its stiffness over a step never
 //! exceeds the glassy one.
 
+pub mod clearance;
 mod equilibrium;
 mod steady;
 
@@ -547,6 +548,34 @@ impl LinearModel {
             )?);
         }
         Ok((body, chain))
+    }
+
+    /// The largest stable body step with the stops of `contacts` (`(mount, contact stiffness
+    /// N/m)` pairs) closed: [`LinearModel::stable_steps`]' body step with each contact
+    /// stiffness added between its mount's attachment points along the axis. The contact's
+    /// damping is left out: its rate `alpha k delta` vanishes at engagement and stays far
+    /// below `2 m / h` at the penetrations of a snubber.
+    pub fn stable_body_step_with_contacts(&self, contacts: &[(usize, f64)]) -> Result<f64> {
+        let nb = self.dofs.bodies();
+        let mut k = self.glassy_stiffness.view((0, 0), (nb, nb)).into_owned();
+        for &(mi, stiffness) in contacts {
+            let maps = &self.mounts[mi];
+            let mut row = DVector::zeros(nb);
+            for i in 0..6 {
+                row[i] = maps.engine_axial[i];
+            }
+            if let Some(r) = &maps.receiver_axial {
+                for i in 0..6 {
+                    row[6 + i] = -r[i];
+                }
+            }
+            k += &row * row.transpose() * stiffness;
+        }
+        stable_step(
+            &k,
+            &self.body_mass,
+            &self.damping.view((0, 0), (nb, nb)).into_owned(),
+        )
     }
 
     /// Natural modes: `(frequency_hz, damping_ratio, shape)`, ascending. The damping ratio is

@@ -21,6 +21,9 @@ pub struct OrderResponse {
     pub bottom_force_n: Vec<Complex64>,
     /// The engine's centre-of-mass acceleration phasor, m/s^2.
     pub engine_acceleration_m_s2: Vector3<Complex64>,
+    /// Each mount's compression phasor: the relative displacement of its engine point
+    /// towards its receiver point along `d`, m (what a snubber's gaps are compared with).
+    pub compression_m: Vec<Complex64>,
 }
 
 /// The steady state at one speed.
@@ -171,6 +174,7 @@ impl LinearModel {
                 let x = z.lu().solve(&f).unwrap_or_else(|| DVector::zeros(nb));
                 let mut transmitted = Vec::new();
                 let mut bottom = Vec::new();
+                let mut compression = Vec::new();
                 for (maps, (k_ne, k_nn)) in self.mounts.iter().zip(&condensed) {
                     let u0: Complex64 = (0..6).map(|i| x[i] * maps.engine_axial[i]).sum();
                     let un: Complex64 = match &maps.receiver_axial {
@@ -179,6 +183,7 @@ impl LinearModel {
                     };
                     transmitted.push(un * (-w * w));
                     bottom.push(-(k_ne * u0 + k_nn * un));
+                    compression.push(u0 - un);
                 }
                 OrderResponse {
                     order,
@@ -187,6 +192,7 @@ impl LinearModel {
                     bottom_force_n: bottom,
                     engine_acceleration_m_s2: Vector3::new(x[0], x[1], x[2])
                         * Complex64::new(-w * w, 0.0),
+                    compression_m: compression,
                 }
             })
             .collect();
@@ -219,6 +225,7 @@ impl LinearModel {
                 let x = z.lu().solve(&f).unwrap_or_else(|| DVector::zeros(n));
                 let mut transmitted = Vec::new();
                 let mut bottom = Vec::new();
+                let mut compression = Vec::new();
                 for (mi, (m, maps)) in model.mounts.iter().zip(&self.mounts).enumerate() {
                     let un: Complex64 = match &maps.receiver_axial {
                         Some(jr) => (0..6).map(|i| x[6 + i] * jr[i]).sum(),
@@ -232,8 +239,10 @@ impl LinearModel {
                     };
                     let last = m.chain.springs().len() - 1;
                     let k = spring_stiffness(m, last, w);
+                    let u0: Complex64 = (0..6).map(|i| x[i] * maps.engine_axial[i]).sum();
                     transmitted.push(un * (-w * w));
                     bottom.push(k * (before - un));
+                    compression.push(u0 - un);
                 }
                 OrderResponse {
                     order,
@@ -242,6 +251,7 @@ impl LinearModel {
                     bottom_force_n: bottom,
                     engine_acceleration_m_s2: Vector3::new(x[0], x[1], x[2])
                         * Complex64::new(-w * w, 0.0),
+                    compression_m: compression,
                 }
             })
             .collect();

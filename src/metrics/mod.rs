@@ -18,7 +18,8 @@ use num_complex::Complex64;
 use serde::Serialize;
 
 use crate::error::Result;
-use crate::record::{Recorder, RunInfo, RunOutcome, Sample};
+use crate::mount::ContactSide;
+use crate::record::{ContactEvent, ContactPhase, Recorder, RunInfo, RunOutcome, Sample};
 
 /// One mount's metrics.
 #[derive(Debug, Clone, Serialize, PartialEq)]
@@ -48,6 +49,54 @@ pub struct RunSummary {
     pub samples: usize,
     /// Warnings about the inputs.
     pub warnings: Vec<String>,
+    /// The snubbers' contacts over the whole run, one entry per mount with a snubber (absent
+    /// when no mount has one).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub snubbers: Vec<SnubberMetrics>,
+}
+
+/// One mount's snubber contacts over the whole run (not only the metric window).
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct SnubberMetrics {
+    /// The mount's name.
+    pub mount: String,
+    /// The compression stop's contacts.
+    pub compression: SideContacts,
+    /// The rebound stop's contacts.
+    pub rebound: SideContacts,
+}
+
+/// The contacts of one stop over a run.
+#[derive(Debug, Clone, Copy, Default, Serialize, PartialEq)]
+pub struct SideContacts {
+    /// Engagements.
+    pub contacts: u64,
+    /// Engagements that had not been released when the run ended.
+    pub open_at_end: u64,
+    /// The largest contact force of a released contact, N (0 if none).
+    pub peak_force_n: f64,
+    /// The largest closing speed at engagement, m/s (0 if none).
+    pub peak_closing_speed_m_s: f64,
+    /// The total time closed of the released contacts, s.
+    pub closed_s: f64,
+}
+
+impl SideContacts {
+    fn add(&mut self, e: &ContactEvent) {
+        match e.phase {
+            ContactPhase::Engage => {
+                self.contacts += 1;
+                self.open_at_end += 1;
+                self.peak_closing_speed_m_s =
+                    self.peak_closing_speed_m_s.max(e.penetration_rate_m_s);
+            }
+            ContactPhase::Release => {
+                self.open_at_end = self.open_at_end.saturating_sub(1);
+                self.peak_force_n = self.peak_force_n.max(e.peak_force_n.unwrap_or(0.0));
+                self.closed_s += e.duration_s.unwrap_or(0.0);
+            }
+        }
+    }
 }
 
 /// Running sums of one mount's summary metrics over the window.
@@ -94,6 +143,8 @@ pub struct MetricsRecorder {
     /// Engine acceleration magnitude per sample, m/s^2.
     pub engine_m_s2: Vec<f64>,
     warnings: Vec<String>,
+    /// The mounts with a snubber and their contacts so far: `(mount index, metrics)`.
+    snubbers: Vec<(usize, SnubberMetrics)>,
 }
 
 /// The reference of acceleration levels, m/s^2 (ISO 1683).
@@ -181,6 +232,27 @@ impl MetricsRecorder {
         }
     }
 
+    /// Also counts the snubber contacts of `model`'s mounts that have a snubber.
+    pub fn with_snubbers(mut self, model: &crate::model::Model) -> Self {
+        self.snubbers = model
+            .mounts
+            .iter()
+            .enumerate()
+            .filter(|(_, m)| m.snubber.is_some())
+            .map(|(i, m)| {
+                (
+                    i,
+                    SnubberMetrics {
+                        mount: m.name.clone(),
+                        compression: SideContacts::default(),
+                        rebound: SideContacts::default(),
+                    },
+                )
+            })
+            .collect();
+        self
+    }
+
     /// The summary of what was recorded.
     pub fn summary(&self) -> RunSummary {
         let n = self.count.max(1) as f64;
@@ -211,6 +283,7 @@ impl MetricsRecorder {
             ],
             samples: self.count,
             warnings: self.warnings.clone(),
+            snubbers: self.snubbers.iter().map(|(_, m)| m.clone()).collect(),
         }
     }
 }
@@ -257,6 +330,16 @@ impl Recorder for MetricsRecorder {
         Ok(())
     }
 
+    fn contact(&mut self, e: &ContactEvent) -> Result<()> {
+        if let Some((_, m)) = self.snubbers.iter_mut().find(|(i, _)| *i == e.mount) {
+            match e.side {
+                ContactSide::Compression => m.compression.add(e),
+                ContactSide::Rebound => m.rebound.add(e),
+            }
+        }
+        Ok(())
+    }
+
     fn finish(&mut self, _outcome: &RunOutcome) -> Result<()> {
         Ok(())
     }
@@ -286,6 +369,10 @@ impl Recorder for SharedMetrics {
 
     fn record(&mut self, s: &Sample<'_>) -> Result<()> {
         self.0.borrow_mut().record(s)
+    }
+
+    fn contact(&mut self, e: &ContactEvent) -> Result<()> {
+        self.0.borrow_mut().contact(e)
     }
 
     fn finish(&mut self, outcome: &RunOutcome) -> Result<()> {

@@ -9,10 +9,10 @@ use super::{
     TimeSettings,
 };
 use crate::error::{Error, Result};
-use crate::mount::{LumpedChain, LumpingRule, MountLumping, SegmentLumping};
+use crate::mount::{LumpedChain, LumpingRule, MountLumping, SegmentLumping, Snubber};
 use crate::scene::{
     read_json, BodySpec, InertiaSpec, LumpEntry, LumpingSpec, MountFile, ReceiverSpec, SceneFile,
-    SpeedSpec,
+    SnubberSpec, SpeedSpec,
 };
 
 /// Relative tolerance of the attachment geometry (alignment and length).
@@ -299,9 +299,51 @@ fn mounts(
             direction: at.direction,
             lateral_stiffness_n_m: lateral,
             damping_reference_hz: f_ref,
+            snubber: spec
+                .snubber
+                .as_ref()
+                .map(|s| snubber(ctx, &field("snubber"), s))
+                .transpose()?,
         });
     }
     Ok(mounts)
+}
+
+/// A snubber as written, checked: gaps not negative (at least one), a positive contact
+/// stiffness, a damping not negative.
+fn snubber(ctx: &Ctx, field: &str, spec: &SnubberSpec) -> Result<Snubber> {
+    let gap = |name: &str, v: Option<f64>| -> Result<Option<f64>> {
+        match v {
+            None => Ok(None),
+            Some(g) if g.is_finite() && g >= 0.0 => Ok(Some(g)),
+            Some(g) => Err(ctx.err(
+                format!("{field}.{name}"),
+                format!("a gap is a free travel and must be finite and not negative (got {g} m)"),
+            )),
+        }
+    };
+    let compression_gap_m = gap("compression_gap_m", spec.compression_gap_m)?;
+    let rebound_gap_m = gap("rebound_gap_m", spec.rebound_gap_m)?;
+    if compression_gap_m.is_none() && rebound_gap_m.is_none() {
+        return Err(ctx.err(
+            field,
+            "a snubber needs a compression_gap_m, a rebound_gap_m or both",
+        ));
+    }
+    let contact_stiffness_n_m = ctx.positive(
+        &format!("{field}.contact_stiffness_n_m"),
+        spec.contact_stiffness_n_m,
+    )?;
+    let hunt_crossley_damping_s_m = ctx.non_negative(
+        &format!("{field}.hunt_crossley_damping_s_m"),
+        spec.hunt_crossley_damping_s_m,
+    )?;
+    Ok(Snubber {
+        compression_gap_m,
+        rebound_gap_m,
+        contact_stiffness_n_m,
+        hunt_crossley_damping_s_m,
+    })
 }
 
 /// Mount `i`'s mount, from its file (resolved beside the scene) or inline, with the file's

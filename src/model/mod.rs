@@ -26,7 +26,7 @@ use nalgebra::{Matrix3, Unit, Vector3};
 pub use rotor::{in_plane_pair, rpm_to_rad_s, Rotor, RotorKind, SpeedProfile};
 pub use torque::{MeanTorque, Table, Torque, TorqueOrder};
 
-use crate::mount::{LumpedChain, Mount, MountLumping};
+use crate::mount::{LumpedChain, Mount, MountLumping, Snubber};
 
 /// A rigid body's mass properties and reference placement.
 #[derive(Debug, Clone, PartialEq)]
@@ -99,6 +99,8 @@ pub struct MountModel {
     pub lateral_stiffness_n_m: f64,
     /// Reference frequency of the viscous damping, Hz.
     pub damping_reference_hz: f64,
+    /// Its travel limiter, if it has one.
+    pub snubber: Option<Snubber>,
 }
 
 impl MountModel {

@@ -195,6 +195,17 @@ impl SpeedProfile {
         self.omega_rad_s.iter().cloned().fold(0.0, f64::max)
     }
 
+    /// The lowest and the highest speed anywhere, rpm.
+    pub fn rpm_range(&self) -> (f64, f64) {
+        let to_rpm = |w: f64| w * 60.0 / std::f64::consts::TAU;
+        let low = self
+            .omega_rad_s
+            .iter()
+            .cloned()
+            .fold(f64::INFINITY, f64::min);
+        (to_rpm(low), to_rpm(self.max_omega_rad_s()))
+    }
+
     /// The crank angle at t = 0, rad.
     pub fn theta0_rad(&self) -> f64 {
         self.theta0_rad

@@ -4,10 +4,14 @@
 //! The segments run along the mount's axis from the engine side (left, station 0, the driven
 //! end of a transmissibility) to the receiver side (right, station N). The overall transfer
 //! matrix is `T = T_receiver_end T_cell^N T_engine_end` (docs/physics.md, section 2).
+//!
+//! A mount may carry a travel limiter ([`Snubber`]) in parallel with its chain.
 
 mod lumped;
+mod snubber;
 
 pub use lumped::{ChainSpring, LumpedCell, LumpedChain, LumpingRule, MountLumping, SegmentLumping};
+pub use snubber::{hunt_crossley_restitution, ContactSide, Snubber, SnubberContact};
 
 use crate::tmm::{point_mass, Damping, PeriodicCell, PreparedSegment, Segment, TransferMatrix};
 

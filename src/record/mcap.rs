@@ -15,6 +15,7 @@
 //! | `/mounts/<name>/transmitted`| `time_s`, `transmitted_acceleration_m_s2`, `bottom_force_n`, one channel per mount |
 //! | `/rotors`                   | `time_s`, `crank_angle_rad`, `rpm`, `forces`: \[{`name`, `force_n` \[3\]}\] in the scene's order |
 //! | `/mounts/<name>/nodes`      | `time_s`, `displacements_m` \[n\]; only with [`McapOptions::node_displacements`] |
+//! | `/snubbers/contacts`        | `time_s`, `mount`, `side` (`compression`, `rebound`), `phase` (`engage`, `release`), `penetration_rate_m_s`, `peak_force_n` and `duration_s` (numbers at release, `null` at engagement); one message per contact event, registered at the first |
 //! | `/tf`                       | `foxglove.FrameTransforms`; only with [`McapRecorder::with_geometry`] |
 //! | `/scene`                    | `foxglove.SceneUpdate`; only with [`McapRecorder::with_geometry`] |
 //!
@@ -90,7 +91,7 @@ use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 use crate::error::{Error, Result};
 use crate::record::geometry::{BodyGeometry, SceneGeometry};
-use crate::record::{BodySample, MountSample, Recorder, RunInfo, RunOutcome, Sample};
+use crate::record::{BodySample, ContactEvent, MountSample, Recorder, RunInfo, RunOutcome, Sample};
 
 /// The JSON Schema dialect the schemas declare.
 const JSON_SCHEMA_DIALECT: &str = "https://json-schema.org/draft/2020-12/schema";
@@ -158,6 +159,10 @@ struct Channels {
     /// One per mount when node displacements are recorded, else empty.
     nodes: Vec<ChannelState>,
     rotor_names: Vec<String>,
+    /// The mounts' names, for the contact events.
+    mount_names: Vec<String>,
+    /// `/snubbers/contacts`, registered at the first contact event.
+    contacts: Option<ChannelState>,
     /// The Foxglove 3D channels, with geometry only.
     scene: Option<Scene3d>,
 }
@@ -427,6 +432,39 @@ impl McapRecorder {
         Ok(())
     }
 
+    /// Writes one contact event on `/snubbers/contacts`, registering the channel first if
+    /// this is the first event.
+    fn write_contact(&mut self, channels: &mut Channels, event: &ContactEvent) -> Result<()> {
+        let Some(mount) = channels.mount_names.get(event.mount) else {
+            return Err(self.error(format!(
+                "contact event of mount {}, but the run has {} mounts",
+                event.mount,
+                channels.mount_names.len()
+            )));
+        };
+        let mut channel = match channels.contacts.take() {
+            Some(c) => c,
+            None => self.add_channel(
+                "mountsim.SnubberContact",
+                &contact_schema(),
+                "/snubbers/contacts",
+                frame_metadata(&[]),
+            )?,
+        };
+        let message = ContactMessage {
+            time_s: event.time_s,
+            mount,
+            side: event.side.name(),
+            phase: event.phase.name(),
+            penetration_rate_m_s: event.penetration_rate_m_s,
+            peak_force_n: event.peak_force_n,
+            duration_s: event.duration_s,
+        };
+        let result = self.write_message(&mut channel, time_ns(event.time_s), &message);
+        channels.contacts = Some(channel);
+        result
+    }
+
     /// Serialises `message` and writes it on `channel` at `time_ns`.
     fn write_message<T: Serialize>(
         &mut self,
@@ -470,6 +508,16 @@ impl Recorder for McapRecorder {
         let result = self
             .check_sample(&channels, sample)
             .and_then(|()| self.write_sample(&mut channels, sample));
+        self.channels = Some(channels);
+        self.note(result)
+    }
+
+    fn contact(&mut self, event: &ContactEvent) -> Result<()> {
+        self.writer()?;
+        let Some(mut channels) = self.channels.take() else {
+            return Err(self.error("a contact was recorded before the recording was started"));
+        };
+        let result = self.write_contact(&mut channels, event);
         self.channels = Some(channels);
         self.note(result)
     }
@@ -549,6 +597,8 @@ impl McapRecorder {
             rotors,
             nodes,
             rotor_names: info.rotor_names.clone(),
+            mount_names: info.mount_names.clone(),
+            contacts: None,
             scene,
         });
         Ok(())
@@ -658,6 +708,18 @@ impl Serialize for RotorForces<'_> {
         }
         seq.end()
     }
+}
+
+/// `/snubbers/contacts`.
+#[derive(Serialize)]
+struct ContactMessage<'a> {
+    time_s: f64,
+    mount: &'a str,
+    side: &'static str,
+    phase: &'static str,
+    penetration_rate_m_s: f64,
+    peak_force_n: Option<f64>,
+    duration_s: Option<f64>,
 }
 
 /// `/mounts/<name>/nodes`.
@@ -806,6 +868,53 @@ fn rotors_schema() -> Value {
                     "items": force,
                     "description": "each rotor's force on the engine block, in the scene's order",
                 }),
+            ),
+        ],
+    )
+}
+
+/// `mountsim.SnubberContact`.
+fn contact_schema() -> Value {
+    let nullable =
+        |description: &str| json!({ "type": ["number", "null"], "description": description });
+    let word = |values: &[&str], description: &str| json!({ "type": "string", "enum": values, "description": description });
+    object_schema(
+        "mountsim.SnubberContact",
+        "a snubber stop of a mount closing (engage) or opening (release)",
+        &[
+            (
+                "time_s",
+                number("simulated time of the event, interpolated between two steps, s"),
+            ),
+            (
+                "mount",
+                json!({ "type": "string", "description": "the mount's name in the scene" }),
+            ),
+            (
+                "side",
+                word(
+                    &["compression", "rebound"],
+                    "which stop: compression or rebound",
+                ),
+            ),
+            (
+                "phase",
+                word(&["engage", "release"], "the stop closes or opens"),
+            ),
+            (
+                "penetration_rate_m_s",
+                number(
+                    "rate of penetration at the event: the closing speed (positive) at \
+                     engagement, the opening speed (negative) at release, m/s",
+                ),
+            ),
+            (
+                "peak_force_n",
+                nullable("the contact's largest force, N; null at engagement"),
+            ),
+            (
+                "duration_s",
+                nullable("how long the stop was closed, s; null at engagement"),
             ),
         ],
     )

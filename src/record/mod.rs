@@ -19,6 +19,7 @@ pub mod wav;
 use serde::Serialize;
 
 use crate::error::Result;
+use crate::mount::ContactSide;
 
 /// The state of a rigid body at one instant, world frame, SI units.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
@@ -66,6 +67,47 @@ pub struct Sample<'a> {
     pub rotor_forces_n: &'a [[f64; 3]],
     /// Each mount's chain node displacements along its axis from the unloaded state, m.
     pub node_displacements_m: &'a [Vec<f64>],
+}
+
+/// Whether a snubber contact begins or ends.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ContactPhase {
+    /// The stop closes.
+    Engage,
+    /// The stop opens again.
+    Release,
+}
+
+impl ContactPhase {
+    /// The phase's name in reports: `engage` or `release`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ContactPhase::Engage => "engage",
+            ContactPhase::Release => "release",
+        }
+    }
+}
+
+/// A snubber contact event: a stop of a mount closing or opening (docs/physics.md,
+/// section 12). Events are not decimated: every one reaches the recorders.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ContactEvent {
+    /// When the compression crossed the gap (interpolated between two steps), s.
+    pub time_s: f64,
+    /// The mount's index in the scene.
+    pub mount: usize,
+    /// Which stop.
+    pub side: ContactSide,
+    /// Engagement or release.
+    pub phase: ContactPhase,
+    /// The penetration rate at the event, m/s: the closing speed (positive) at engagement,
+    /// the opening speed (negative) at release.
+    pub penetration_rate_m_s: f64,
+    /// The largest contact force of the contact, N; at release only.
+    pub peak_force_n: Option<f64>,
+    /// How long the stop was closed, s; at release only.
+    pub duration_s: Option<f64>,
 }
 
 /// The lumped chain of one mount, for metadata.
@@ -135,6 +177,14 @@ pub trait Recorder {
     fn start(&mut self, info: &RunInfo) -> Result<()>;
     /// Called for each recorded instant, in time order.
     fn record(&mut self, sample: &Sample<'_>) -> Result<()>;
+    /// Called for each snubber contact event, between `start` and `finish`, in time order
+    /// among the events and interleaved with the samples (an event comes before the sample of
+    /// the step that found it). Recorders that do not record events keep this default, which
+    /// ignores them.
+    fn contact(&mut self, event: &ContactEvent) -> Result<()> {
+        let _ = event;
+        Ok(())
+    }
     /// Called once at the end, however the run ended.
     fn finish(&mut self, outcome: &RunOutcome) -> Result<()>;
 }

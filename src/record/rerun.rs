@@ -28,6 +28,7 @@
 //! | `world/mounts/<mount>/nodes`        | `Points3D`        | the chain nodes, coloured by their segment's material; only with node displacements |
 //! | `mounts/<mount>/transmitted`        | `Scalars`         | the mount's transmitted acceleration, m/s^2 |
 //! | `mounts/<mount>/bottom_force`       | `Scalars`         | the force in the mount's bottom spring, N |
+//! | `mounts/<mount>/contacts`           | `TextLog`         | each snubber contact event at its time: side, engage or release, penetration rate, and at release the peak force and duration |
 //! | `engine/acceleration/{x,y,z}`       | `Scalars`         | the engine's centre-of-mass acceleration, m/s^2 |
 //! | `receiver/acceleration/{x,y,z}`     | `Scalars`         | the receiver's, when it is a body, m/s^2 |
 //! | `crank/rpm`, `crank/angle_deg`      | `Scalars`         | the crank speed, rev/min, and angle, degrees in [0, 360) |
@@ -80,15 +81,17 @@ use std::time::Duration;
 
 use rerun::{
     Arrows3D, Boxes3D, EntityPath, EntityPathPart, LineStrips3D, MediaType, Points3D, Quaternion,
-    RecordingStream, RecordingStreamBuilder, Scalars, SeriesLines, TextDocument, TimeColumn,
-    Transform3D, ViewCoordinates,
+    RecordingStream, RecordingStreamBuilder, Scalars, SeriesLines, TextDocument, TextLog,
+    TextLogLevel, TimeColumn, Transform3D, ViewCoordinates,
 };
 
 use crate::record::geometry::SceneGeometry;
 
 use crate::error::{Error, Result};
 use crate::record::rrd_file::{self, RrdFileHandle};
-use crate::record::{BodySample, Recorder, RunInfo, RunOutcome, Sample};
+use crate::record::{
+    BodySample, ContactEvent, ContactPhase, Recorder, RunInfo, RunOutcome, Sample,
+};
 
 /// How long `finish` waits for a viewer to take what was logged, and for the connection to
 /// close: a viewer that went away or stopped reading cannot hold the run longer than this.
@@ -159,6 +162,8 @@ struct RunState {
     force_paths: Vec<EntityPath>,
     /// The rotor names.
     rotor_names: Vec<String>,
+    /// The mount names.
+    mount_names: Vec<String>,
     /// Each mount's node displacements at the first sample that carried them, m.
     nodes_origin_m: Option<Vec<Vec<f64>>>,
     /// The number of rotor forces each sample carries.
@@ -723,6 +728,7 @@ impl Recorder for RerunRecorder {
             transmitted_paths: transmitted_paths(info),
             force_paths: force_paths(info),
             rotor_names: info.rotor_names.clone(),
+            mount_names: info.mount_names.clone(),
             nodes_origin_m: None,
             rotor_count: info.rotor_names.len(),
             receiver_is_body: info.receiver_is_body,
@@ -744,6 +750,44 @@ impl Recorder for RerunRecorder {
         let result = self.record_into(&mut run, sample);
         self.run = Some(run);
         result
+    }
+
+    fn contact(&mut self, event: &ContactEvent) -> Result<()> {
+        let stream = self.stream()?;
+        let Some(run) = self.run.as_ref() else {
+            return Err(self.error("a contact was recorded before the recording was started"));
+        };
+        let Some(mount) = run.mount_names.get(event.mount) else {
+            return Err(self.error(format!(
+                "contact event of mount {}, but the run has {} mounts",
+                event.mount,
+                run.mount_names.len()
+            )));
+        };
+        let mut text = format!(
+            "{} stop {}: penetration rate {:.4e} m/s",
+            event.side.name(),
+            event.phase.name(),
+            event.penetration_rate_m_s
+        );
+        if let (Some(f), Some(d)) = (event.peak_force_n, event.duration_s) {
+            text.push_str(&format!(", peak force {f:.4e} N, closed {d:.4e} s"));
+        }
+        let level = match event.phase {
+            ContactPhase::Engage => TextLogLevel::WARN,
+            ContactPhase::Release => TextLogLevel::INFO,
+        };
+        stream.set_duration_secs(SIM_TIME, event.time_s);
+        stream
+            .log(
+                EntityPath::from(vec![
+                    EntityPathPart::new("mounts"),
+                    EntityPathPart::new(mount.as_str()),
+                    EntityPathPart::new("contacts"),
+                ]),
+                &TextLog::new(text).with_level(level),
+            )
+            .map_err(|e| self.error(e))
     }
 
     fn finish(&mut self, outcome: &RunOutcome) -> Result<()> {

@@ -12,7 +12,8 @@ pub use mount_file::{
 };
 pub use scene_file::{
     BodySpec, GroundSpec, InertiaSpec, LumpEntry, LumpingSpec, MeanTorqueSpec, MountPlacementSpec,
-    ReceiverSpec, RotorSpec, SceneFile, SpeedSpec, TimeSpec, TorqueOrderSpec, TorqueSpec,
+    ReceiverSpec, RotorSpec, SceneFile, SnubberSpec, SpeedSpec, TimeSpec, TorqueOrderSpec,
+    TorqueSpec,
 };
 
 /// A path named in a file, resolved against that file's folder (absolute paths are kept).

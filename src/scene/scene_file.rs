@@ -224,6 +224,32 @@ pub struct MountPlacementSpec {
     pub lateral_stiffness_n_m: f64,
     /// Reference frequency of the viscous damping model, `c = eta k / omega_ref`, Hz.
     pub damping_reference_hz: f64,
+    /// A travel limiter between the two attachment points along the axis. Default none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub snubber: Option<SnubberSpec>,
+}
+
+/// A travel limiter (snubber) as written: stops that close when the mount's compression from
+/// its working point (the static balance a run starts from) leaves a gap, with a
+/// Hunt-Crossley contact law `F = k delta (1 + alpha d(delta)/dt)` (docs/physics.md,
+/// section 12).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SnubberSpec {
+    /// Free travel in compression from the static balance, m (>= 0). Default: no compression
+    /// stop.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub compression_gap_m: Option<f64>,
+    /// Free travel in rebound (extension) from the static balance, m (>= 0). Default: no
+    /// rebound stop.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rebound_gap_m: Option<f64>,
+    /// Contact stiffness `k`, N/m (> 0).
+    pub contact_stiffness_n_m: f64,
+    /// Hunt-Crossley damping `alpha`, s/m (>= 0); the restitution at impact speed `v` is
+    /// about `1 - 2 alpha v / 3`. Default 0 (elastic).
+    #[serde(default)]
+    pub hunt_crossley_damping_s_m: f64,
 }
 
 /// The lumping of a mount: automatic for `f_max_hz`, or explicit counts per segment.

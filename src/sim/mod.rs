@@ -20,7 +20,8 @@
 //!    sub-steps, its end nodes following the attachments linearly (`u + tau v`); the average
 //!    compression of its end springs is the force it puts on the bodies, along `d`.
 //! 3. *Body forces.* Lateral springs, ground springs and dashpots, and the rotor forces at
-//!    the crank state of this instant, are added with `reset_forces`/`reset_torques` then
+//!    the crank state of this instant, and each snubber's contact force on the relative
+//!    axial displacement of its attachment points ([`SnubberState`]), are added with `reset_forces`/`reset_torques` then
 //!    `add_force_at_point` (rapier never clears user forces by itself); the crank torques'
 //!    reaction on the block joins the engine's moment.
 //! 4. *Accelerations.* The true rigid-body accelerations follow from the same forces:
@@ -32,6 +33,7 @@
 //! With `chain_substeps = 1` the whole system is one symplectic-Euler step.
 
 mod chain;
+mod contact;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -39,11 +41,14 @@ use nalgebra::{DVector, UnitQuaternion, Vector3};
 use rapier3d_f64::prelude::*;
 
 pub use chain::{ChainState, EndForces};
+pub use contact::SnubberState;
 
 use crate::error::{Error, Result};
 use crate::linear::{BodyRest, LinearModel, RestState};
 use crate::model::{Body, Model, Receiver};
-use crate::record::{BodySample, ChainInfo, MountSample, Recorder, RunInfo, RunOutcome, Sample};
+use crate::record::{
+    BodySample, ChainInfo, ContactEvent, MountSample, Recorder, RunInfo, RunOutcome, Sample,
+};
 
 /// glam (rapier's math) from nalgebra. The only place the two meet.
 fn to_glam(v: &Vector3<f64>) -> Vector {
@@ -98,6 +103,8 @@ pub struct Simulation<'m> {
     engine: RigidBodyHandle,
     receiver: Option<RigidBodyHandle>,
     chains: Vec<ChainState>,
+    /// The snubbers of the mounts that have one.
+    snubbers: Vec<SnubberState>,
     /// Reference (unloaded) world positions of each mount's top and bottom points.
     references: Vec<(Vector3<f64>, Vector3<f64>)>,
     /// Each mount's receiver point at the start of the step (a buffer reused every step).
@@ -123,6 +130,8 @@ pub struct StepOutputs {
     pub mounts: Vec<MountSample>,
     /// Per-rotor force, world, N.
     pub rotor_forces_n: Vec<[f64; 3]>,
+    /// The snubber contact events found by the step, in time order.
+    pub contacts: Vec<ContactEvent>,
 }
 
 impl<'m> Simulation<'m> {
@@ -219,6 +228,16 @@ impl<'m> Simulation<'m> {
             engine,
             receiver,
             chains,
+            snubbers: model
+                .mounts
+                .iter()
+                .zip(&rest.chains_m)
+                .enumerate()
+                .filter_map(|(i, (m, u))| {
+                    m.snubber
+                        .map(|s| SnubberState::new(i, s, u[0] - u[u.len() - 1]))
+                })
+                .collect(),
             references,
             bottom_points: Vec::with_capacity(model.mounts.len()),
             step_index: 0,
@@ -234,6 +253,17 @@ impl<'m> Simulation<'m> {
     /// The chains' states.
     pub fn chains(&self) -> &[ChainState] {
         &self.chains
+    }
+
+    /// Sets the engine's centre-of-mass velocity, world, m/s (an impact: a mass arriving at a
+    /// stop, or a hammer blow), leaving everything else where it is.
+    pub fn set_engine_velocity(&mut self, velocity_m_s: Vector3<f64>) {
+        self.bodies[self.engine].set_linvel(to_glam(&velocity_m_s), true);
+    }
+
+    /// The snubbers of the mounts that have one, in the scene's order.
+    pub fn snubbers(&self) -> &[SnubberState] {
+        &self.snubbers
     }
 
     /// What the last step computed (the state at its start).
@@ -286,6 +316,10 @@ impl<'m> Simulation<'m> {
         mount_samples.clear();
         let mut bottom_points = std::mem::take(&mut self.bottom_points);
         bottom_points.clear();
+        let mut contacts = std::mem::take(&mut self.last.contacts);
+        contacts.clear();
+        let mut snubber_states = std::mem::take(&mut self.snubbers);
+        let mut snubbers = snubber_states.iter_mut().peekable();
         for (mi, m) in model.mounts.iter().enumerate() {
             let d = m.direction.into_inner();
             let (top_ref, bottom_ref) = self.references[mi];
@@ -297,9 +331,14 @@ impl<'m> Simulation<'m> {
             let top = ((pe - top_ref).dot(&d), ve.dot(&d));
             let bottom = ((pr - bottom_ref).dot(&d), vr.dot(&d));
             let ends = self.chains[mi].advance(top, bottom, h, substeps);
+            // The snubber acts between the attachment points, in parallel with the chain.
+            let stop_n = match snubbers.next_if(|s| s.mount() == mi) {
+                Some(s) => s.step(t, top.0 - bottom.0, top.1 - bottom.1, &mut contacts),
+                None => 0.0,
+            };
             add(
                 true,
-                -d * ends.top_n,
+                -d * (ends.top_n + stop_n),
                 pe,
                 &mut engine_wrench,
                 &mut receiver_wrench,
@@ -310,7 +349,7 @@ impl<'m> Simulation<'m> {
             if self.receiver.is_some() {
                 add(
                     false,
-                    d * ends.bottom_n,
+                    d * (ends.bottom_n + stop_n),
                     pr,
                     &mut engine_wrench,
                     &mut receiver_wrench,
@@ -329,6 +368,8 @@ impl<'m> Simulation<'m> {
             });
             bottom_points.push(pr);
         }
+        drop(snubbers);
+        self.snubbers = snubber_states;
         if let (Receiver::Body { body, ground }, Some(r)) = (&model.receiver, self.receiver) {
             for g in ground {
                 let (p, v) = self.point_state(r, &g.point_m);
@@ -392,6 +433,7 @@ impl<'m> Simulation<'m> {
             receiver: receiver_sample,
             mounts: mount_samples,
             rotor_forces_n: rotor_forces,
+            contacts,
         };
 
         self.pipeline.step(
@@ -535,7 +577,8 @@ impl<'m> Simulation<'m> {
         e
     }
 
-    /// The potential energy: elastic (chains, lateral and ground springs) plus gravitational,
+    /// The potential energy: elastic (chains, lateral and ground springs, closed snubbers) plus
+    /// gravitational,
     /// relative to the unloaded reference, J.
     pub fn potential_energy_j(&self) -> f64 {
         let model = self.model;
@@ -575,6 +618,9 @@ impl<'m> Simulation<'m> {
             let delta = (pe - top_ref) - (pr - bottom_ref);
             let lateral = delta - d * delta.dot(&d);
             e += 0.5 * m.lateral_stiffness_n_m * lateral.norm_squared();
+            if let Some(s) = self.snubbers.iter().find(|s| s.mount() == mi) {
+                e += s.elastic_energy_at_j((pe - top_ref).dot(&d) - (pr - bottom_ref).dot(&d));
+            }
         }
         if let (Receiver::Body { body, ground }, Some(r)) = (&model.receiver, self.receiver) {
             for gs in ground {
@@ -784,6 +830,11 @@ fn drive(
     let mut nodes: Vec<Vec<f64>> = Vec::new();
     for i in 0..steps {
         sim.step()?;
+        for event in &sim.last_outputs().contacts {
+            for r in recorders.iter_mut() {
+                r.contact(event)?;
+            }
+        }
         if i % every == 0 {
             if options.node_displacements {
                 nodes.clear();

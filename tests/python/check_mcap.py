@@ -1,13 +1,14 @@
 #!/usr/bin/env python3
 """Check a mountsim MCAP recording with the Python `mcap` reader (the one other tools use).
 
-    python check_mcap.py FILE.mcap [--expect-mounts N]
+    python check_mcap.py FILE.mcap [--expect-mounts N] [--expect-topic TOPIC ...]
 
 It checks that the file has a summary section with statistics; that every channel has a
 JSON Schema ("jsonschema") whose data is a JSON object schema, and "json" messages; that
 every message is a JSON object holding its schema's required fields, with time_s matching
 its log time; that the message counts agree with the statistics; and that /engine/state and
-at least N /mounts/<name>/transmitted channels exist. It prints one line,
+at least N /mounts/<name>/transmitted channels exist, and every --expect-topic channel (such
+as /snubbers/contacts) with at least one message. It prints one line,
 "check_mcap: OK: ...", or "check_mcap: FAIL: ..." on stderr and exits with status 1.
 
 Needs the `mcap` package (pip install mcap; it pulls zstandard and lz4 for the chunks).
@@ -26,7 +27,7 @@ class CheckError(Exception):
     """A failed check, with the reason."""
 
 
-def check(path, expect_mounts):
+def check(path, expect_mounts, expect_topics=()):
     """Checks the recording at `path`; returns the one-line report or raises CheckError."""
     from mcap.reader import make_reader
 
@@ -114,6 +115,11 @@ def check(path, expect_mounts):
                     f"the statistics say {expected}"
                 )
 
+        for topic in expect_topics:
+            ids = [i for i, c in summary.channels.items() if c.topic == topic]
+            if not ids or sum(counts[i] for i in ids) == 0:
+                raise CheckError(f"no message on {topic!r}; channels: {', '.join(topics)}")
+
         status = "?"
         for metadata in reader.iter_metadata():
             if metadata.name == "run":
@@ -135,9 +141,16 @@ def main(argv=None):
         metavar="N",
         help="the least number of /mounts/*/transmitted channels (default 1)",
     )
+    parser.add_argument(
+        "--expect-topic",
+        action="append",
+        default=[],
+        metavar="TOPIC",
+        help="a channel that must hold at least one message (repeatable), e.g. /snubbers/contacts",
+    )
     args = parser.parse_args(argv)
     try:
-        report = check(args.file, args.expect_mounts)
+        report = check(args.file, args.expect_mounts, args.expect_topic)
     except CheckError as error:
         print(f"check_mcap: FAIL: {args.file}: {error}", file=sys.stderr)
         return 1
