@@ -12,7 +12,8 @@
 //! The modules, bottom up:
 //! - [`material`]: materials and their complex modulus (pure physics, no I/O);
 //! - [`tmm`]: transfer matrices of segments and cells, bands, transmissibility (pure physics);
-//! - [`mount`]: mounts of cells and the lumped chains derived from them (pure physics);
+//! - [`mount`]: mounts of cells, the lumped chains derived from them, and travel limiters
+//!   (snubbers) (pure physics);
 //! - [`disorder`]: randomly perturbed mounts and the localisation factor;
 //! - [`scene`]: the file formats (mount files, scene files), parsed into checked types;
 //! - [`model`]: the checked model of a scene (bodies, mounts, rotors, time settings);
