@@ -6,32 +6,23 @@
 //! from its working point, the static balance a run starts from (the engine point moving
 //! towards the receiver point is positive), and `g_c`, `g_r` the compression and rebound
 //! gaps (the clearances at that working point, as measured on an installed mount), the
-//! penetration is
-//!
-//!     delta = c - g_c        (compression side, when positive)
-//!     delta = -c - g_r       (rebound side, when positive)
-//!
-//! and the contact force, pushing the two points apart (compression side) or together
-//! (rebound side), is
-//!
-//!     F = k delta (1 + alpha d(delta)/dt),   clamped at F >= 0 (a stop does not pull)
-//!
-//! with the contact stiffness `k` (N/m) and the Hunt-Crossley damping `alpha` (s/m). The
-//! force is continuous at engagement and release (it is zero at `delta = 0` whatever the
-//! speed), so the contact has no force jump and no adhesion.
+//! penetration is `delta = c - g_c` on the compression side and `delta = -c - g_r` on the
+//! rebound side (where positive). The contact force, pushing the two points apart
+//! (compression side) or together (rebound side), is `F = k delta (1 + alpha d(delta)/dt)`,
+//! clamped at `F >= 0` (a stop does not pull), with the contact stiffness `k` (N/m) and the
+//! Hunt-Crossley damping `alpha` (s/m). The force is continuous at engagement and release (it
+//! is zero at `delta = 0` whatever the speed), so the contact has no force jump and no
+//! adhesion.
 //!
 //! **Restitution.** A mass `m` hitting the stop at speed `v` obeys
 //! `m v dv/d(delta) = -k delta (1 + alpha v)` in contact. That separates:
 //! `m v dv / (1 + alpha v) = -k delta d(delta)`, and integrating from engagement
 //! (`delta = 0`, `v = v_in`) to release (`delta = 0`, `v = -e v_in`) gives the exact relation
-//! [`hunt_crossley_restitution`] solves:
-//!
-//!     (1 - e a) = (1 + a) exp(-(1 + e) a),   a = alpha v_in
-//!
-//! so `e = 1 - 2 a / 3 + O(a^2)`: Hunt and Crossley's `alpha = 3 (1 - e) / (2 v_in)`. The
-//! restitution depends on the impact speed (slower impacts bounce more), as a rubber stop
-//! does. Undamped (`alpha = 0`) the contact is half a period of the mass on `k`:
-//! `t_c = pi sqrt(m / k)`, whatever the speed.
+//! [`hunt_crossley_restitution`] solves, `(1 - e a) = (1 + a) exp(-(1 + e) a)` with
+//! `a = alpha v_in`, so `e = 1 - 2 a / 3 + O(a^2)`: Hunt and Crossley's
+//! `alpha = 3 (1 - e) / (2 v_in)`. The restitution depends on the impact speed (slower impacts
+//! bounce more), as a rubber stop does. Undamped (`alpha = 0`) the contact is half a period of
+//! the mass on `k`: `t_c = pi sqrt(m / k)`, whatever the speed.
 
 /// Which stop a contact is on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]

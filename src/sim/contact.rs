@@ -31,8 +31,8 @@ pub struct SnubberState {
     /// The mount's compression at the static balance the run started from, m: the gaps are
     /// measured from it.
     rest_compression_m: f64,
-    /// The compression from the balance, its rate and the time at the previous step, and the force held over
-    /// the step from there.
+    /// The compression from the balance, its rate, the time and the force at the previous
+    /// step.
     previous: Option<(f64, f64, f64, f64)>,
     open: Option<OpenContact>,
     /// Work absorbed by the stop so far, J.
