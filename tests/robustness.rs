@@ -550,6 +550,7 @@ fn build_scene(
             chain_substep_max_s: 2e-6,
             record_rate_hz: 50_000.0 / layout.record_every as f64,
             metrics_from_s: 1.0,
+            event_window_s: None,
             test_duration_s: None,
             test_metrics_from_s: None,
         },

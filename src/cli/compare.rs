@@ -31,7 +31,8 @@ pub struct CompareArgs {
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
-    /// Plot: transmitted RMS against rpm (run-ups) or octave bands (steady), all overlaid.
+    /// Plot: transmitted RMS against rpm (run-ups) or octave bands (steady), all overlaid;
+    /// for transients (scenes with an event window), their time histories.
     #[arg(long, value_name = "FILE")]
     pub plot: Option<PathBuf>,
     /// Replace output files that exist.
@@ -70,46 +71,67 @@ pub fn run_compare(args: &CompareArgs) -> Result<()> {
     let reference = comparison.reference().to_path_buf();
     let scored = &report.scenes;
 
-    if let Some(file) = plot_file {
-        let series: Vec<FrfSeries> = scored
-            .iter()
-            .map(|s| FrfSeries {
-                label: label(&s.analysis),
-                points: if s.analysis.steady {
-                    s.analysis
-                        .octave_bands
-                        .iter()
-                        .map(|b| (b.band.mid_hz, b.level_db))
-                        .collect()
-                } else {
-                    s.analysis
-                        .rpm_bands
-                        .iter()
-                        .map(|b| (0.5 * (b.lower_rpm + b.upper_rpm), b.level_db))
-                        .collect()
-                },
-                dashed: false,
-            })
-            .collect();
-        let steady = scored.iter().all(|s| s.analysis.steady);
-        let (title, x) = if steady {
-            (
-                "transmitted acceleration by octave band",
-                "octave band mid-band frequency (Hz, IEC 61260-1)",
-            )
-        } else {
-            ("transmitted acceleration in rpm bands", "crank speed (rpm)")
-        };
-        plot::curves(
+    let transient = scored.iter().all(|s| s.analysis.transient_series.is_some());
+    if let (Some(file), true) = (&plot_file, transient) {
+        plot::time_panels(
             file.partial_path(),
-            title,
-            x,
-            "transmitted acceleration level (dB re 1e-6 m/s^2)",
-            &series,
+            "transient: plain against periodic",
+            &transient_panels(scored),
+            scored[0]
+                .analysis
+                .transient
+                .as_ref()
+                .map(|t| (t.window_s[0], t.window_s[1])),
         )
         .map_err(|reason| file.error(reason))?;
-        let path = file.commit()?;
-        eprintln!("wrote {}", path.display());
+    }
+    match (plot_file, transient) {
+        (None, _) => {}
+        (Some(file), true) => {
+            let path = file.commit()?;
+            eprintln!("wrote {}", path.display());
+        }
+        (Some(file), false) => {
+            let series: Vec<FrfSeries> = scored
+                .iter()
+                .map(|s| FrfSeries {
+                    label: label(&s.analysis),
+                    points: if s.analysis.steady {
+                        s.analysis
+                            .octave_bands
+                            .iter()
+                            .map(|b| (b.band.mid_hz, b.level_db))
+                            .collect()
+                    } else {
+                        s.analysis
+                            .rpm_bands
+                            .iter()
+                            .map(|b| (0.5 * (b.lower_rpm + b.upper_rpm), b.level_db))
+                            .collect()
+                    },
+                    dashed: false,
+                })
+                .collect();
+            let steady = scored.iter().all(|s| s.analysis.steady);
+            let (title, x) = if steady {
+                (
+                    "transmitted acceleration by octave band",
+                    "octave band mid-band frequency (Hz, IEC 61260-1)",
+                )
+            } else {
+                ("transmitted acceleration in rpm bands", "crank speed (rpm)")
+            };
+            plot::curves(
+                file.partial_path(),
+                title,
+                x,
+                "transmitted acceleration level (dB re 1e-6 m/s^2)",
+                &series,
+            )
+            .map_err(|reason| file.error(reason))?;
+            let path = file.commit()?;
+            eprintln!("wrote {}", path.display());
+        }
     }
 
     if args.json {
@@ -121,6 +143,76 @@ pub fn run_compare(args: &CompareArgs) -> Result<()> {
     }
     print_tables(&reference, scored)?;
     Ok(())
+}
+
+/// The panels of a transient comparison: the first mount's transmitted acceleration, the
+/// fast running RMS over all mounts, the engine's roll change and the crank speed, one curve
+/// per scene.
+fn transient_panels(scored: &[ScoredScene]) -> Vec<plot::TimePanel> {
+    let runs: Vec<(String, &crate::metrics::TransientSeries)> = scored
+        .iter()
+        .filter_map(|s| {
+            s.analysis
+                .transient_series
+                .as_ref()
+                .map(|t| (label(&s.analysis), t))
+        })
+        .collect();
+    let first_mount = scored
+        .first()
+        .and_then(|s| s.analysis.summary.mounts.first())
+        .map(|m| m.name.clone())
+        .unwrap_or_default();
+    let curve = |f: &dyn Fn(&crate::metrics::TransientSeries) -> Vec<f64>| {
+        runs.iter()
+            .map(|(name, t)| plot::TimeSeries {
+                label: name.clone(),
+                points: t.times_s.iter().copied().zip(f(t)).collect(),
+            })
+            .collect::<Vec<_>>()
+    };
+    let fast_rms = |t: &crate::metrics::TransientSeries| {
+        let dt = match t.times_s.as_slice() {
+            [a, b, ..] => b - a,
+            _ => 1.0,
+        };
+        let mut running: Vec<_> = t
+            .transmitted_m_s2
+            .iter()
+            .map(|_| crate::metrics::transient::RunningMeanSquares::new(dt))
+            .collect();
+        (0..t.times_s.len())
+            .map(|k| {
+                let ms: Vec<f64> = running
+                    .iter_mut()
+                    .zip(&t.transmitted_m_s2)
+                    .map(|(r, a)| r.push(a[k]).0)
+                    .collect();
+                crate::metrics::rms_over_mounts(ms)
+            })
+            .collect()
+    };
+    vec![
+        plot::TimePanel {
+            y_label: format!("{first_mount} transmitted (m/s^2)"),
+            series: curve(&|t| t.transmitted_m_s2.first().cloned().unwrap_or_default()),
+        },
+        plot::TimePanel {
+            y_label: "fast running RMS, all mounts (m/s^2)".into(),
+            series: curve(&fast_rms),
+        },
+        plot::TimePanel {
+            y_label: "engine roll change (mrad)".into(),
+            series: curve(&|t| {
+                let start = t.roll_rad.first().copied().unwrap_or(0.0);
+                t.roll_rad.iter().map(|r| 1e3 * (r - start)).collect()
+            }),
+        },
+        plot::TimePanel {
+            y_label: "crank speed (rpm)".into(),
+            series: curve(&|t| t.rpm.clone()),
+        },
+    ]
 }
 
 fn label(a: &SceneAnalysis) -> String {
@@ -191,6 +283,56 @@ fn print_tables(reference: &Path, scored: &[ScoredScene]) -> Result<()> {
                 }
                 outln!("{row}");
             }
+        }
+    }
+    if let Some(window) = scored
+        .first()
+        .and_then(|s| s.analysis.transient.as_ref())
+        .map(|t| t.window_s)
+    {
+        outln!(
+            "transient over the event window {:.3} s to {:.3} s, all mounts (IL against the reference, dB; roll and deflection as ratios):",
+            window[0],
+            window[1]
+        );
+        outln!(
+            "{:<38} {:>11} {:>11} {:>11} {:>11} {:>8} {:>8} {:>8} {:>8} {:>12} {:>12}",
+            "scene",
+            "peak m/s^2",
+            "RMS m/s^2",
+            "fast max",
+            "MTVV m/s^2",
+            "peak IL",
+            "RMS IL",
+            "fast IL",
+            "MTVV IL",
+            "roll mrad",
+            "defl. mm"
+        );
+        for s in scored {
+            let (Some(t), Some(sc)) = (&s.analysis.transient, &s.transient_score) else {
+                continue;
+            };
+            let a = &t.all_mounts;
+            let deflection = t
+                .mounts
+                .iter()
+                .map(|m| m.deflection_peak_change_m)
+                .fold(0.0, f64::max);
+            outln!(
+                "{:<38} {:>11.4e} {:>11.4e} {:>11.4e} {:>11.4e} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>12.4} {:>12.4}",
+                label(&s.analysis),
+                a.transmitted_peak_m_s2,
+                a.transmitted_rms_m_s2,
+                a.max_fast_rms_m_s2,
+                a.mtvv_m_s2,
+                sc.peak_insertion_loss_db,
+                sc.rms_insertion_loss_db,
+                sc.fast_insertion_loss_db,
+                sc.mtvv_insertion_loss_db,
+                1e3 * t.engine_roll.peak_change_rad,
+                1e3 * deflection
+            );
         }
     }
     if scored

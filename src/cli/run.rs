@@ -349,6 +349,11 @@ pub fn run(args: &RunArgs) -> Result<RunSummary> {
             .with_snubbers(&model),
     );
     let reader = metrics.clone();
+    // A transient's metrics over its event window (cut to the run's duration).
+    let mut transient = model.time.event_window_s.map(|(a, b)| {
+        let d = model.time.duration_s;
+        crate::metrics::TransientRecorder::new(&model, (a.min(d), b.min(d)), false)
+    });
     let mut mcap = match &mcap_file {
         Some(f) => {
             // The Foxglove 3D channels draw what the Rerun view draws, at the same gain.
@@ -438,6 +443,9 @@ pub fn run(args: &RunArgs) -> Result<RunSummary> {
         }
         if let Some(h) = histories.as_mut() {
             recorders.push(h);
+        }
+        if let Some(t) = transient.as_mut() {
+            recorders.push(t);
         }
         #[cfg(feature = "rerun")]
         if let Some(r) = rerun.as_mut() {
@@ -565,7 +573,8 @@ pub fn run(args: &RunArgs) -> Result<RunSummary> {
     if let Some(e) = write_errors.into_iter().next() {
         return Err(e);
     }
-    let summary = metrics.summary();
+    let mut summary = metrics.summary();
+    summary.transient = transient.as_ref().map(|t| t.summary());
     if args.json {
         print_json(&summary)?;
     } else {
@@ -649,5 +658,61 @@ fn print_summary(scene: &str, s: &RunSummary) -> Result<()> {
             );
         }
     }
+    if let Some(t) = &s.transient {
+        print_transient(t)?;
+    }
+    Ok(())
+}
+
+/// The transient metrics' tables (docs/physics.md, section 13).
+fn print_transient(t: &crate::metrics::TransientSummary) -> Result<()> {
+    outln!(
+        "transient: event window {:.3} s to {:.3} s ({} samples); running RMS fast {} s (exponential), MTVV {} s (linear)",
+        t.window_s[0],
+        t.window_s[1],
+        t.samples,
+        t.fast_time_constant_s,
+        t.mtvv_integration_s
+    );
+    outln!(
+        "{:<16} {:>13} {:>13} {:>13} {:>13} {:>13} {:>13}",
+        "mount",
+        "peak m/s^2",
+        "RMS m/s^2",
+        "fast max",
+        "MTVV m/s^2",
+        "defl. start m",
+        "defl. change m"
+    );
+    for m in &t.mounts {
+        outln!(
+            "{:<16} {:>13.5e} {:>13.5e} {:>13.5e} {:>13.5e} {:>13.5e} {:>13.5e}",
+            m.name,
+            m.transmitted_peak_m_s2,
+            m.transmitted_rms_m_s2,
+            m.max_fast_rms_m_s2,
+            m.mtvv_m_s2,
+            m.deflection_start_m,
+            m.deflection_peak_change_m
+        );
+    }
+    let a = &t.all_mounts;
+    outln!(
+        "{:<16} {:>13.5e} {:>13.5e} {:>13.5e} {:>13.5e}",
+        "all mounts",
+        a.transmitted_peak_m_s2,
+        a.transmitted_rms_m_s2,
+        a.max_fast_rms_m_s2,
+        a.mtvv_m_s2
+    );
+    let r = &t.engine_roll;
+    outln!(
+        "engine roll: start {:.4e} rad, range {:.4e} to {:.4e} rad, peak change {:.4e} rad ({:.3} deg)",
+        r.start_rad,
+        r.min_rad,
+        r.max_rad,
+        r.peak_change_rad,
+        r.peak_change_rad.to_degrees()
+    );
     Ok(())
 }

@@ -3,6 +3,9 @@
 //! mounts (`sqrt(mean_i rms_i^2)`), its peak, the dynamic bottom-force RMS, the engine's
 //! acceleration RMS, and harmonic amplitudes by DFT over a whole number of periods.
 //!
+//! A transient's metrics (peaks, running RMS, roll, mount deflections over its event
+//! window) are in [`transient`].
+//!
 //! One meaning, one function: every RMS over mounts is [`rms_over_mounts`], every Hann
 //! window [`hann_window`], every acceleration level [`acceleration_level_db`].
 
@@ -10,9 +13,11 @@ mod analysis;
 pub mod bands;
 pub mod campbell;
 pub mod orders;
+pub mod transient;
 
 pub use analysis::{band_levels, order_rms, rpm_bands, BandLevel, RpmBand, LOWEST_BAND_EDGE_HZ};
 pub use bands::{BandFraction, FrequencyBand};
+pub use transient::{TransientRecorder, TransientSeries, TransientSummary};
 
 use num_complex::Complex64;
 use serde::Serialize;
@@ -49,6 +54,9 @@ pub struct RunSummary {
     pub samples: usize,
     /// Warnings about the inputs.
     pub warnings: Vec<String>,
+    /// The transient metrics over the scene's event window, if it declares one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub transient: Option<TransientSummary>,
     /// The snubbers' contacts over the whole run, one entry per mount with a snubber (absent
     /// when no mount has one).
     #[serde(skip_serializing_if = "Vec::is_empty")]
@@ -284,6 +292,7 @@ impl MetricsRecorder {
             samples: self.count,
             warnings: self.warnings.clone(),
             snubbers: self.snubbers.iter().map(|(_, m)| m.clone()).collect(),
+            transient: None,
         }
     }
 }

@@ -127,7 +127,7 @@ impl Model {
         let mut warnings = Vec::new();
         let gravity = ctx.finite3("gravity_m_s2", scene.gravity_m_s2)?;
         let (rotors, speed) = rotors_and_speed(&ctx, scene, &mut warnings)?;
-        let torques = super::torque::torques_of(path, &scene.torques)?;
+        let torques = super::torque::torques_of(path, &scene.torques, &speed)?;
         let max_excitation_hz = super::max_excitation_hz(&rotors, &torques, &speed);
         let engine_raw = body(&ctx, "engine", &scene.engine)?;
         let receiver_raw = match &scene.receiver {
@@ -942,6 +942,7 @@ fn time_settings(ctx: &Ctx, scene: &SceneFile, max_excitation_hz: f64) -> Result
             format!("the metric window starts at {from} s, at or after the end of the run (time.duration_s = {duration} s): it must start before the end"),
         ));
     }
+    excitation_within_step(ctx, scene, dt)?;
     if rate < 2.5 * max_excitation_hz {
         return Err(ctx.err(
             "time.record_rate_hz",
@@ -1004,6 +1005,26 @@ fn time_settings(ctx: &Ctx, scene: &SceneFile, max_excitation_hz: f64) -> Result
         }
         (None, Some(_)) => return Err(ctx.err("time.test_metrics_from_s", "needs test_duration_s")),
     };
+    let event_window_s = match t.event_window_s {
+        None => None,
+        Some([a, b]) => {
+            let a = ctx.non_negative("time.event_window_s[0]", a)?;
+            let b = ctx.positive("time.event_window_s[1]", b)?;
+            if b <= a {
+                return Err(ctx.err(
+                    "time.event_window_s",
+                    format!("the event window must end after it starts (got {a} s to {b} s)"),
+                ));
+            }
+            if b > duration * (1.0 + 1e-12) {
+                return Err(ctx.err(
+                    "time.event_window_s[1]",
+                    format!("the event window ends at {b} s, after the end of the run (time.duration_s = {duration} s)"),
+                ));
+            }
+            Some((a, b))
+        }
+    };
     let substeps = (dt / chain_max).ceil().max(1.0);
     if !at_most(substeps, MAX_CHAIN_SUBSTEPS as f64) {
         return Err(ctx.err(
@@ -1022,5 +1043,63 @@ fn time_settings(ctx: &Ctx, scene: &SceneFile, max_excitation_hz: f64) -> Result
         record_every: every as usize,
         metrics_from_s: from,
         test_window_s,
+        event_window_s,
     })
+}
+
+/// The excitation limit of the body step: the rotors' and torques' forces are held over a
+/// body step of `dt_s`, and symplectic Euler follows a motion of angular frequency `w` only
+/// for `w dt_s < 2` (its stable step, docs/physics.md section 4), so no order may drive
+/// above `1 / (pi dt_s)` Hz at any speed of the profile. A transient that starts (or
+/// passes) above it is refused with the speed, the order and the largest step that would
+/// carry it; the error names the speed row where the profile is fastest.
+fn excitation_within_step(ctx: &Ctx, scene: &SceneFile, dt: f64) -> Result<()> {
+    let max_order = scene
+        .rotors
+        .iter()
+        .map(|r| r.order)
+        .chain(
+            scene
+                .torques
+                .iter()
+                .flat_map(|t| t.orders.iter().map(|o| o.order)),
+        )
+        .filter(|o| o.is_finite())
+        .fold(0.0, f64::max);
+    let (field, rpm) = match &scene.speed {
+        SpeedSpec::ConstantRpm(rpm) => ("speed.constant_rpm".to_string(), *rpm),
+        SpeedSpec::RunUp {
+            start_rpm, end_rpm, ..
+        } => {
+            if start_rpm >= end_rpm {
+                ("speed.run_up.start_rpm".to_string(), *start_rpm)
+            } else {
+                ("speed.run_up.end_rpm".to_string(), *end_rpm)
+            }
+        }
+        SpeedSpec::Table(rows) => match rows
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1[1].total_cmp(&b.1[1]))
+        {
+            Some((i, row)) => (format!("speed.table[{i}][1]"), row[1]),
+            None => return Ok(()),
+        },
+    };
+    let limit_hz = 1.0 / (std::f64::consts::PI * dt);
+    let drive_hz = max_order * rpm / 60.0;
+    if drive_hz > limit_hz {
+        let largest = crate::round_down(1.0 / (std::f64::consts::PI * drive_hz), 5);
+        return Err(ctx.err(
+            field,
+            format!(
+                "{} rpm drives order {} at {} Hz, above the excitation limit of the body step, 1/(pi dt_s) = {} Hz (dt_s = {dt} s; a step follows a motion of angular frequency w only for w dt_s < 2): lower the speed, or dt_s to at most {largest:.4e} s",
+                fmt_sig(rpm),
+                fmt_sig(max_order),
+                fmt_sig(drive_hz),
+                fmt_sig(limit_hz)
+            ),
+        ));
+    }
+    Ok(())
 }

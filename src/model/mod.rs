@@ -24,7 +24,7 @@ mod torque;
 use nalgebra::{Matrix3, Unit, Vector3};
 
 pub use rotor::{in_plane_pair, rpm_to_rad_s, Rotor, RotorKind, SpeedProfile};
-pub use torque::{MeanTorque, Table, Torque, TorqueOrder};
+pub use torque::{LoadStep, MeanTorque, StepShape, Table, Torque, TorqueOrder};
 
 use crate::mount::{LumpedChain, Mount, MountLumping, Snubber};
 
@@ -169,6 +169,9 @@ pub struct TimeSettings {
     pub metrics_from_s: f64,
     /// The scene's shortened duration for tests, s, and its window start.
     pub test_window_s: Option<(f64, f64)>,
+    /// The event window of a transient, `(from_s, to_s)`, over which the transient metrics
+    /// are taken (None: the scene reports none).
+    pub event_window_s: Option<(f64, f64)>,
 }
 
 /// The checked model of a scene.

@@ -206,6 +206,32 @@ impl SpeedProfile {
         (to_rpm(low), to_rpm(self.max_omega_rad_s()))
     }
 
+    /// The first instant `t >= 0` at which the crank speed is at or above `rpm`, s (None
+    /// if it never is).
+    pub fn first_time_at_or_above_rpm(&self, rpm: f64) -> Option<f64> {
+        let target = rpm_to_rad_s(rpm);
+        let (_, w0, _) = self.state(0.0);
+        if w0 >= target {
+            return Some(0.0);
+        }
+        // Before the first knot the speed is w0 < target; after the last it is constant.
+        for i in 1..self.times_s.len() {
+            let (t0, t1) = (self.times_s[i - 1], self.times_s[i]);
+            let (a, b) = (self.omega_rad_s[i - 1], self.omega_rad_s[i]);
+            if t1 <= 0.0 || b < target {
+                continue;
+            }
+            // a < target <= b on this segment (or it starts before t = 0).
+            let t = if b > a {
+                t0 + (target - a) / (b - a) * (t1 - t0)
+            } else {
+                t0
+            };
+            return Some(t.max(0.0));
+        }
+        None
+    }
+
     /// The crank angle at t = 0, rad.
     pub fn theta0_rad(&self) -> f64 {
         self.theta0_rad

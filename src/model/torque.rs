@@ -15,6 +15,14 @@
 //! moves the block with the moment phasor `M_hat = -A_n e^(i (n theta_0 + phi_n)) a`:
 //! `M(t) = Re(M_hat e^(i n omega t))`. The static equilibrium carries the mean torque's
 //! reaction `-T_mean a` at the start of the run (time 0, the speed there).
+//!
+//! **Transients** (docs/physics.md, section 13). An entry may act only over an interval
+//! `[t_on, t_off)` (a gas torque that fires from a stated crank speed, or stops at a fuel
+//! cut), and may be scaled by a load step `g(t)` from `g_0` to `g_1` over a rise time `t_r`
+//! from `t_s`: `g = g_0 + (g_1 - g_0) s((t - t_s) / t_r)`, `s(u) = u` (linear) or
+//! `(1 - cos(pi u)) / 2` (cosine), `u` clamped to `[0, 1]`. The entry's whole torque is
+//! multiplied by `c(t) = [t_on <= t < t_off] g(t)`. The steady solve and the static
+//! equilibrium take the entry as it acts at time 0, `c(0)`.
 
 use nalgebra::{Unit, Vector3};
 use num_complex::Complex64;
@@ -82,6 +90,43 @@ pub struct TorqueOrder {
     pub amplitude: Table,
 }
 
+/// The shape of a load step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StepShape {
+    /// `s(u) = u`.
+    Linear,
+    /// `s(u) = (1 - cos(pi u)) / 2`: zero slope at both ends.
+    Cosine,
+}
+
+/// A load step on a torque entry: the factor goes from `from_factor` to `to_factor` over
+/// `rise_time_s` from `start_s`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoadStep {
+    /// Start of the step, s.
+    pub start_s: f64,
+    /// Duration from the old to the new factor, s (positive).
+    pub rise_time_s: f64,
+    /// The factor before.
+    pub from_factor: f64,
+    /// The factor after.
+    pub to_factor: f64,
+    /// The shape.
+    pub shape: StepShape,
+}
+
+impl LoadStep {
+    /// The factor at `t_s`.
+    pub fn factor_at(&self, t_s: f64) -> f64 {
+        let u = ((t_s - self.start_s) / self.rise_time_s).clamp(0.0, 1.0);
+        let s = match self.shape {
+            StepShape::Linear => u,
+            StepShape::Cosine => 0.5 * (1.0 - (std::f64::consts::PI * u).cos()),
+        };
+        self.from_factor + (self.to_factor - self.from_factor) * s
+    }
+}
+
 /// A checked torque entry.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Torque {
@@ -93,17 +138,38 @@ pub struct Torque {
     pub mean: Option<MeanTorque>,
     /// The harmonic orders.
     pub orders: Vec<TorqueOrder>,
+    /// The entry acts for `active_s.0 <= t < active_s.1`, s (infinite ends: always).
+    pub active_s: (f64, f64),
+    /// A load step scaling the whole entry (None: factor 1).
+    pub load_step: Option<LoadStep>,
 }
 
 impl Torque {
+    /// The factor `c(t)` on the entry's whole torque at `t_s`: zero outside its active
+    /// interval, else its load step's factor (1 without one).
+    pub fn factor_at(&self, t_s: f64) -> f64 {
+        if t_s < self.active_s.0 || t_s >= self.active_s.1 {
+            return 0.0;
+        }
+        self.load_step.map_or(1.0, |s| s.factor_at(t_s))
+    }
+
     /// The crank torque `T(t)`, N m, at time `t_s`, crank angle `theta_rad` and speed `rpm`.
     pub fn crank_torque_n_m(&self, t_s: f64, theta_rad: f64, rpm: f64) -> f64 {
+        let factor = self.factor_at(t_s);
+        if factor == 0.0 {
+            return 0.0;
+        }
         let mean = self.mean.as_ref().map_or(0.0, |m| m.at(t_s, rpm));
-        mean + self
-            .orders
-            .iter()
-            .map(|o| (o.amplitude.at(rpm) * Complex64::from_polar(1.0, o.order * theta_rad)).re)
-            .sum::<f64>()
+        factor
+            * (mean
+                + self
+                    .orders
+                    .iter()
+                    .map(|o| {
+                        (o.amplitude.at(rpm) * Complex64::from_polar(1.0, o.order * theta_rad)).re
+                    })
+                    .sum::<f64>())
     }
 
     /// The reaction on the block, `-T(t) a`, engine frame, N m.
@@ -112,20 +178,23 @@ impl Torque {
     }
 
     /// The block's moment phasor of order `order` at `rpm`, engine frame:
-    /// `-A e^(i (n theta_0 + phi)) a` (zero if the entry has no such order).
+    /// `-c(0) A e^(i (n theta_0 + phi)) a` (zero if the entry has no such order), with the
+    /// entry as it acts at time 0.
     pub fn block_moment_phasor(&self, order: f64, rpm: f64, theta0_rad: f64) -> Vector3<Complex64> {
         let a: Complex64 = self
             .orders
             .iter()
             .filter(|o| o.order == order)
             .map(|o| o.amplitude.at(rpm) * Complex64::from_polar(1.0, o.order * theta0_rad))
-            .sum();
+            .sum::<Complex64>()
+            * self.factor_at(0.0);
         self.axis.into_inner().map(|x| -a * x)
     }
 
-    /// The mean torque's reaction on the block, `-T_mean a`, engine frame, N m.
+    /// The mean torque's reaction on the block, `-c(t) T_mean a`, engine frame, N m.
     pub fn mean_block_moment_n_m(&self, t_s: f64, rpm: f64) -> Vector3<f64> {
-        -self.axis.into_inner() * self.mean.as_ref().map_or(0.0, |m| m.at(t_s, rpm))
+        -self.axis.into_inner()
+            * (self.factor_at(t_s) * self.mean.as_ref().map_or(0.0, |m| m.at(t_s, rpm)))
     }
 }
 
@@ -134,6 +203,7 @@ impl Torque {
 pub(crate) fn torques_of(
     path: &std::path::Path,
     specs: &[crate::scene::TorqueSpec],
+    speed: &super::SpeedProfile,
 ) -> crate::Result<Vec<Torque>> {
     use crate::scene::MeanTorqueSpec;
     let err = |field: String, reason: String| crate::Error::field(path, field, reason);
@@ -268,6 +338,15 @@ pub(crate) fn torques_of(
                     Ok(TorqueOrder { order, amplitude })
                 })
                 .collect::<crate::Result<Vec<_>>>()?;
+            let active_s = match &s.active {
+                None => (f64::NEG_INFINITY, f64::INFINITY),
+                Some(a) => active_interval(path, &f("active"), a, speed)?,
+            };
+            let load_step = s
+                .load_step
+                .as_ref()
+                .map(|l| load_step_of(path, &f("load_step"), l))
+                .transpose()?;
             Ok(Torque {
                 name: if s.name.is_empty() {
                     format!("torque{i}")
@@ -277,9 +356,124 @@ pub(crate) fn torques_of(
                 axis,
                 mean,
                 orders,
+                active_s,
+                load_step,
             })
         })
         .collect()
+}
+
+/// The interval `[t_on, t_off)` in which an entry acts, from its `active` fields: an
+/// instant, or the first instant the crank speed is at or above a speed.
+fn active_interval(
+    path: &std::path::Path,
+    field: &str,
+    a: &crate::scene::TorqueActiveSpec,
+    speed: &super::SpeedProfile,
+) -> crate::Result<(f64, f64)> {
+    let err = |f: &str, reason: String| crate::Error::field(path, format!("{field}.{f}"), reason);
+    let time = |f: &str, t: f64| {
+        if t.is_finite() && t >= 0.0 {
+            Ok(t)
+        } else {
+            Err(err(f, format!("must be finite and not negative (got {t})")))
+        }
+    };
+    let reached = |f: &str, rpm: f64| -> crate::Result<Option<f64>> {
+        if !(rpm.is_finite() && rpm >= 0.0) {
+            return Err(err(
+                f,
+                format!("must be finite and not negative (got {rpm})"),
+            ));
+        }
+        Ok(speed.first_time_at_or_above_rpm(rpm))
+    };
+    let top_rpm = speed.max_omega_rad_s() * 60.0 / std::f64::consts::TAU;
+    let on = match (a.from_rpm, a.from_s) {
+        (Some(_), Some(_)) => {
+            return Err(crate::Error::field(
+                path,
+                field.to_string(),
+                "gives both from_rpm and from_s: give one start",
+            ))
+        }
+        (Some(rpm), None) => reached("from_rpm", rpm)?.ok_or_else(|| {
+            err(
+                "from_rpm",
+                format!(
+                    "the crank never reaches {rpm} rpm (the speed profile's highest is {top_rpm:.1} rpm), so the entry would never act"
+                ),
+            )
+        })?,
+        (None, Some(t)) => time("from_s", t)?,
+        (None, None) => f64::NEG_INFINITY,
+    };
+    let off = match (a.until_rpm, a.until_s) {
+        (Some(_), Some(_)) => {
+            return Err(crate::Error::field(
+                path,
+                field.to_string(),
+                "gives both until_rpm and until_s: give one end",
+            ))
+        }
+        (Some(rpm), None) => reached("until_rpm", rpm)?.unwrap_or(f64::INFINITY),
+        (None, Some(t)) => time("until_s", t)?,
+        (None, None) => f64::INFINITY,
+    };
+    if on == f64::NEG_INFINITY && off == f64::INFINITY {
+        return Err(crate::Error::field(
+            path,
+            field.to_string(),
+            "gives no start or end: give from_rpm or from_s, until_rpm or until_s (or leave active out)",
+        ));
+    }
+    if off <= on {
+        return Err(crate::Error::field(
+            path,
+            field.to_string(),
+            format!("the entry would start at {on:.6} s and stop at {off:.6} s: it must start before it stops"),
+        ));
+    }
+    Ok((on, off))
+}
+
+/// A checked load step: start not negative, rise time positive, factors finite.
+fn load_step_of(
+    path: &std::path::Path,
+    field: &str,
+    l: &crate::scene::LoadStepSpec,
+) -> crate::Result<LoadStep> {
+    let err = |f: &str, reason: String| crate::Error::field(path, format!("{field}.{f}"), reason);
+    if !(l.start_s.is_finite() && l.start_s >= 0.0) {
+        return Err(err(
+            "start_s",
+            format!("must be finite and not negative (got {})", l.start_s),
+        ));
+    }
+    if !(l.rise_time_s.is_finite() && l.rise_time_s > 0.0) {
+        return Err(err(
+            "rise_time_s",
+            format!(
+                "must be positive and finite (got {}); an abrupt step still needs a short rise time, such as one body step",
+                l.rise_time_s
+            ),
+        ));
+    }
+    for (f, x) in [("from_factor", l.from_factor), ("to_factor", l.to_factor)] {
+        if !x.is_finite() {
+            return Err(err(f, format!("must be finite (got {x})")));
+        }
+    }
+    Ok(LoadStep {
+        start_s: l.start_s,
+        rise_time_s: l.rise_time_s,
+        from_factor: l.from_factor,
+        to_factor: l.to_factor,
+        shape: match l.shape {
+            crate::scene::StepShapeSpec::Linear => StepShape::Linear,
+            crate::scene::StepShapeSpec::Cosine => StepShape::Cosine,
+        },
+    })
 }
 
 #[cfg(test)]
@@ -310,6 +504,8 @@ mod tests {
                     amplitude: Table::new(vec![(0.0, Complex64::from_polar(40.0, 0.3))]),
                 },
             ],
+            active_s: (f64::NEG_INFINITY, f64::INFINITY),
+            load_step: None,
         };
         let (rpm, theta0) = (2200.0, 0.7);
         let omega = rpm * std::f64::consts::TAU / 60.0;
@@ -331,5 +527,40 @@ mod tests {
                 "{direct} vs {from_phasors}"
             );
         }
+    }
+}
+
+#[cfg(test)]
+mod transient_tests {
+    use super::*;
+
+    /// The load step's shapes at their defining points: both end at their factors, the
+    /// cosine is half-way at mid-rise with zero slope at both ends, and reaches 10 % and
+    /// 90 % at `acos(+-0.8) / pi` of the rise time (0.590 of it between them).
+    #[test]
+    fn load_step_shapes() {
+        let step = |shape| LoadStep {
+            start_s: 0.5,
+            rise_time_s: 0.1,
+            from_factor: 0.2,
+            to_factor: 1.0,
+            shape,
+        };
+        for shape in [StepShape::Linear, StepShape::Cosine] {
+            let s = step(shape);
+            assert_eq!(s.factor_at(0.0), 0.2);
+            assert_eq!(s.factor_at(0.5), 0.2);
+            assert_eq!(s.factor_at(0.6), 1.0);
+            assert_eq!(s.factor_at(7.0), 1.0);
+            assert!((s.factor_at(0.55) - 0.6).abs() < 1e-12);
+        }
+        let c = step(StepShape::Cosine);
+        let slope = |t: f64| (c.factor_at(t + 1e-7) - c.factor_at(t - 1e-7)) / 2e-7;
+        assert!(slope(0.5 + 1e-6).abs() < 1e-3 && slope(0.6 - 1e-6).abs() < 1e-3);
+        let u10 = 0.8f64.acos() / std::f64::consts::PI;
+        let u90 = (-0.8f64).acos() / std::f64::consts::PI;
+        assert!((c.factor_at(0.5 + 0.1 * u10) - (0.2 + 0.08)).abs() < 1e-12);
+        assert!((c.factor_at(0.5 + 0.1 * u90) - (0.2 + 0.72)).abs() < 1e-12);
+        assert!((u90 - u10 - 0.590).abs() < 5e-4);
     }
 }

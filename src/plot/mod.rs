@@ -7,10 +7,12 @@
 mod campbell;
 mod disorder;
 mod orders;
+mod time;
 
 pub use campbell::{campbell, CampbellFigure};
 pub use disorder::disorder;
 pub use orders::{order_cuts, OrderPanel, OrderSeries};
+pub use time::{time_panels, TimePanel, TimeSeries};
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;

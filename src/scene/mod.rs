@@ -11,9 +11,9 @@ pub use mount_file::{
     SegmentSpec, TableRow, TableSpec, ViscoelasticSpec,
 };
 pub use scene_file::{
-    BodySpec, GroundSpec, InertiaSpec, LumpEntry, LumpingSpec, MeanTorqueSpec, MountPlacementSpec,
-    ReceiverSpec, RotorSpec, SceneFile, SnubberSpec, SpeedSpec, TimeSpec, TorqueOrderSpec,
-    TorqueSpec,
+    BodySpec, GroundSpec, InertiaSpec, LoadStepSpec, LumpEntry, LumpingSpec, MeanTorqueSpec,
+    MountPlacementSpec, ReceiverSpec, RotorSpec, SceneFile, SnubberSpec, SpeedSpec, StepShapeSpec,
+    TimeSpec, TorqueActiveSpec, TorqueOrderSpec, TorqueSpec,
 };
 
 /// A path named in a file, resolved against that file's folder (absolute paths are kept).

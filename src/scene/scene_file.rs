@@ -145,6 +145,67 @@ pub struct TorqueSpec {
     /// The harmonic orders.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub orders: Vec<TorqueOrderSpec>,
+    /// When the entry acts (a gas torque that fires from a stated rpm, or stops at a fuel
+    /// cut). Default: throughout the run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub active: Option<TorqueActiveSpec>,
+    /// A load step (tip-in, tip-out) that scales the whole entry, mean and orders, as the
+    /// gas torque of a cycle of fixed shape scales with its indicated mean pressure.
+    /// Default: no step (factor 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub load_step: Option<LoadStepSpec>,
+}
+
+/// When a torque entry acts: from a start (an instant, or the first instant the crank
+/// reaches a speed) until an end (likewise). Give at least one field, and at most one of
+/// each pair.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TorqueActiveSpec {
+    /// The entry acts from the first instant the crank speed is at or above this, rpm
+    /// (firing from a stated speed on a key-on).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub from_rpm: Option<f64>,
+    /// The entry acts from this instant, s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub from_s: Option<f64>,
+    /// The entry stops at the first instant the crank speed is at or above this, rpm (the
+    /// starter's compression torque while cranking).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub until_rpm: Option<f64>,
+    /// The entry stops at this instant, s (the fuel cut of a key-off).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub until_s: Option<f64>,
+}
+
+/// A load step: the factor on a torque entry goes from `from_factor` to `to_factor` over
+/// `rise_time_s` from `start_s`, with the given shape; constant before and after.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LoadStepSpec {
+    /// Start of the step, s.
+    pub start_s: f64,
+    /// Its duration from the old to the new load (0 to 100 %), s; positive.
+    pub rise_time_s: f64,
+    /// The factor before the step.
+    pub from_factor: f64,
+    /// The factor after the step.
+    pub to_factor: f64,
+    /// `linear` (a ramp) or `cosine` (a half cosine, zero slope at both ends: 10 to 90 %
+    /// in 0.590 of the rise time). Default `cosine`.
+    #[serde(default)]
+    pub shape: StepShapeSpec,
+}
+
+/// The shape of a load step.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StepShapeSpec {
+    /// A linear ramp.
+    Linear,
+    /// A half cosine, `(1 - cos(pi u)) / 2` over the rise time.
+    #[default]
+    Cosine,
 }
 
 /// A mean crank torque: constant, against rpm, or against time.
@@ -311,6 +372,11 @@ pub struct TimeSpec {
     /// Start of the metric window, s. Default 1.
     #[serde(default = "default_metrics_from")]
     pub metrics_from_s: f64,
+    /// The event window of a transient, `[from_s, to_s]`: the transient metrics (peaks,
+    /// running RMS, roll and mount deflections) are taken over it and reported beside the
+    /// steady ones. Default none: no transient metrics.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub event_window_s: Option<[f64; 2]>,
     /// A shorter duration the integration tests use, s (and the metric window start they
     /// use with it, `test_metrics_from_s`).
     #[serde(default, skip_serializing_if = "Option::is_none")]

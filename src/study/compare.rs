@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::metrics::{
     band_levels, order_rms, rpm_bands, BandFraction, BandLevel, MetricsRecorder, RpmBand,
-    RunSummary,
+    RunSummary, TransientRecorder, TransientSeries, TransientSummary,
 };
 use crate::model::Model;
 use crate::record::Recorder;
@@ -50,6 +50,8 @@ pub struct SceneRun {
     pub model: Model,
     /// The window's samples.
     pub metrics: MetricsRecorder,
+    /// The transient metrics and series over the scene's event window, if it has one.
+    pub transient: Option<TransientRecorder>,
 }
 
 /// Runs a scene (with its shortened test window if `test_duration`) and keeps its metrics.
@@ -62,8 +64,15 @@ pub fn run_model(path: &Path, scene: CheckedScene) -> Result<SceneRun> {
     let text = String::new();
     let model = scene.model;
     let mut metrics = MetricsRecorder::new(model.time.metrics_from_s, model.warnings.clone());
+    let mut transient = model.time.event_window_s.map(|(a, b)| {
+        let d = model.time.duration_s;
+        TransientRecorder::new(&model, (a.min(d), b.min(d)), true)
+    });
     {
         let mut recorders: Vec<&mut dyn Recorder> = vec![&mut metrics];
+        if let Some(t) = transient.as_mut() {
+            recorders.push(t);
+        }
         let options = RunOptions {
             scene_path: path.display().to_string(),
             scene_text: text,
@@ -81,6 +90,7 @@ pub fn run_model(path: &Path, scene: CheckedScene) -> Result<SceneRun> {
         path: path.to_path_buf(),
         model,
         metrics,
+        transient,
     })
 }
 
@@ -114,6 +124,12 @@ pub struct SceneAnalysis {
     pub third_octave_bands: Vec<BandLevel>,
     /// Per rpm band (run-ups only).
     pub rpm_bands: Vec<RpmBand>,
+    /// The transient metrics over the event window (scenes that declare one).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub transient: Option<TransientSummary>,
+    /// The transient's time series, for figures.
+    #[serde(skip)]
+    pub transient_series: Option<TransientSeries>,
 }
 
 /// Analyses a run: orders, octave bands and (for run-ups) rpm bands of `band_width_rpm`.
@@ -147,6 +163,46 @@ pub fn analyse(run: &SceneRun, band_width_rpm: f64) -> SceneAnalysis {
         } else {
             rpm_bands(m, band_width_rpm, &orders)
         },
+        transient: run.transient.as_ref().map(|t| t.summary()),
+        transient_series: run.transient.as_ref().and_then(|t| t.series.clone()),
+    }
+}
+
+/// A transient scored against the reference's: the insertion loss of each acceleration
+/// figure over all mounts, `20 log10(reference / this)` dB, and the ratios of the engine's
+/// peak roll change and of the largest mount deflection change (this over the reference).
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct TransientScore {
+    /// Of the peak, dB.
+    pub peak_insertion_loss_db: f64,
+    /// Of the event RMS, dB.
+    pub rms_insertion_loss_db: f64,
+    /// Of the largest fast running RMS, dB.
+    pub fast_insertion_loss_db: f64,
+    /// Of the MTVV, dB.
+    pub mtvv_insertion_loss_db: f64,
+    /// Peak roll change over the reference's.
+    pub roll_change_ratio: f64,
+    /// Largest deflection change of any mount over the reference's.
+    pub deflection_change_ratio: f64,
+}
+
+/// Scores transient `a` against the `reference` transient.
+pub fn score_transient(reference: &TransientSummary, a: &TransientSummary) -> TransientScore {
+    let (r, x) = (&reference.all_mounts, &a.all_mounts);
+    let deflection = |t: &TransientSummary| {
+        t.mounts
+            .iter()
+            .map(|m| m.deflection_peak_change_m)
+            .fold(0.0, f64::max)
+    };
+    TransientScore {
+        peak_insertion_loss_db: insertion_loss_db(r.transmitted_peak_m_s2, x.transmitted_peak_m_s2),
+        rms_insertion_loss_db: insertion_loss_db(r.transmitted_rms_m_s2, x.transmitted_rms_m_s2),
+        fast_insertion_loss_db: insertion_loss_db(r.max_fast_rms_m_s2, x.max_fast_rms_m_s2),
+        mtvv_insertion_loss_db: insertion_loss_db(r.mtvv_m_s2, x.mtvv_m_s2),
+        roll_change_ratio: a.engine_roll.peak_change_rad / reference.engine_roll.peak_change_rad,
+        deflection_change_ratio: deflection(a) / deflection(reference),
     }
 }
 
@@ -210,6 +266,9 @@ pub struct ScoredScene {
     pub rpm_band_insertion_loss_db: Vec<f64>,
     /// Per rpm band and order (run-ups), dB.
     pub rpm_band_order_insertion_loss_db: Vec<Vec<f64>>,
+    /// The transient against the reference's (both transients).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub transient_score: Option<TransientScore>,
 }
 
 /// What a comparison gives: every scene scored against the reference (itself first).
@@ -389,7 +448,12 @@ pub fn score(reference: &SceneAnalysis, a: SceneAnalysis) -> ScoredScene {
                 .collect()
         })
         .collect();
+    let transient_score = match (&r.transient, &a.transient) {
+        (Some(rt), Some(at)) => Some(score_transient(rt, at)),
+        _ => None,
+    };
     ScoredScene {
+        transient_score,
         analysis: a,
         insertion_loss_db: il,
         order_insertion_loss_db: order_il,

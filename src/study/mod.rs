@@ -11,7 +11,7 @@ pub use baseline::{
     scene_file_name as scene_file_name_of, Baseline, CheckRow,
 };
 pub use compare::{
-    analyse, insertion_loss_db, run_model, run_scene, score, Comparison, ComparisonEntry,
-    ComparisonFile, ComparisonReport, OrderResult, SceneAnalysis, SceneRun, ScoredScene,
-    RPM_BAND_WIDTH,
+    analyse, insertion_loss_db, run_model, run_scene, score, score_transient, Comparison,
+    ComparisonEntry, ComparisonFile, ComparisonReport, OrderResult, SceneAnalysis, SceneRun,
+    ScoredScene, TransientScore, RPM_BAND_WIDTH,
 };
