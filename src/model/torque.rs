@@ -118,6 +118,10 @@ pub struct LoadStep {
 impl LoadStep {
     /// The factor at `t_s`.
     pub fn factor_at(&self, t_s: f64) -> f64 {
+        // The ends exactly: (t - t_s) / t_r may round just below 1 at the end of the rise.
+        if t_s >= self.start_s + self.rise_time_s {
+            return self.to_factor;
+        }
         let u = ((t_s - self.start_s) / self.rise_time_s).clamp(0.0, 1.0);
         let s = match self.shape {
             StepShape::Linear => u,
