@@ -276,13 +276,7 @@ pub fn cli_free_text(bytes: &[u8]) {
 /// Whether a mount is small enough to analyse: at most [`MAX_CELLS`] cells and
 /// [`MAX_SEGMENTS`] segments with the cells expanded.
 fn small_enough(mount: &Mount) -> bool {
-    let segments = mount
-        .cell()
-        .len()
-        .saturating_mul(mount.cells())
-        .saturating_add(mount.engine_end().len())
-        .saturating_add(mount.receiver_end().len());
-    mount.cells() <= MAX_CELLS && segments <= MAX_SEGMENTS
+    mount.cells() <= MAX_CELLS && mount.segment_count() <= MAX_SEGMENTS
 }
 
 /// The stop bands of `cell` from [`BANDS_F_MIN_HZ`] up to [`BANDS_F_MAX_HZ`], or less if the

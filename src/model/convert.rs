@@ -412,12 +412,7 @@ fn chain_of(
     chain_nodes_in_scene: &mut usize,
 ) -> Result<(MountLumping, LumpedChain)> {
     let field = |f: &str| format!("mounts[{i}].{f}");
-    let segments = mount
-        .cell()
-        .len()
-        .saturating_mul(mount.cells())
-        .saturating_add(mount.engine_end().len())
-        .saturating_add(mount.receiver_end().len());
+    let segments = mount.segment_count();
     if segments > MAX_SEGMENTS {
         let blame = if from_file {
             field("mount_file")

@@ -137,6 +137,16 @@ impl Mount {
         })
     }
 
+    /// The number of segments with the cells expanded: `cells` times the cell's segments,
+    /// plus the ends (what [`Mount::segments`] yields), saturating rather than overflowing.
+    pub fn segment_count(&self) -> usize {
+        self.cell
+            .len()
+            .saturating_mul(self.cells)
+            .saturating_add(self.engine_end.len())
+            .saturating_add(self.receiver_end.len())
+    }
+
     /// Every segment from the engine side to the receiver side, cells expanded.
     pub fn segments(&self) -> impl Iterator<Item = &Segment> + '_ {
         self.engine_end
