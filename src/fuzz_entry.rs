@@ -20,7 +20,7 @@ use std::hint::black_box;
 use std::path::{Component, Path};
 use std::str::FromStr;
 
-use crate::cli::{parse_rpm_range, DampingArg, EndArg, RerunTarget};
+use crate::cli::{DampingArg, EndArg, RerunTarget};
 use crate::linear::LinearModel;
 use crate::model::Model;
 use crate::mount::{LumpedChain, LumpingRule, Mount, MountLumping, SegmentLumping};
@@ -231,9 +231,9 @@ pub fn cli_free_text(bytes: &[u8]) {
     let Ok(text) = std::str::from_utf8(bytes) else {
         return;
     };
-    match parse_rpm_range(text) {
-        Ok(rpms) => {
-            black_box(rpms);
+    match text.parse::<crate::study::RpmRange>() {
+        Ok(range) => {
+            black_box(range.speeds_rpm());
         }
         Err(e) => {
             black_box(e.to_string());

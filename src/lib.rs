@@ -24,7 +24,8 @@
 //! - [`metrics`]: what a run reports (RMS, peaks, orders, IEC 61260-1 bands, order cuts,
 //!   Campbell maps);
 //! - [`export`]: exchange formats for other tools (UFF dataset 58);
-//! - [`study`]: comparisons and regression baselines;
+//! - [`study`]: the workflows behind the commands, each a report type (frequency response,
+//!   steady sweep, modes, comparisons, baselines, order cuts);
 //! - [`design`]: design studies (spec, candidates, objectives, search, explanation);
 //! - [`plot`]: the figures;
 //! - [`progress`]: the progress a long workflow reports to its caller;

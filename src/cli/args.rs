@@ -33,18 +33,9 @@ impl FromStr for DampingArg {
 }
 
 impl DampingArg {
-    /// A short description for reports.
+    /// A short description for reports ([`Damping::describe`]).
     pub fn describe(&self) -> String {
-        match self.0 {
-            Damping::None => "none".into(),
-            Damping::Hysteretic => "hysteretic (E* = E (1 + i eta))".into(),
-            Damping::Viscous {
-                reference_omega_rad_s,
-            } => format!(
-                "viscous, reference {} Hz (E* = E (1 + i eta f / f_ref))",
-                reference_omega_rad_s / std::f64::consts::TAU
-            ),
-        }
+        self.0.describe()
     }
 
     /// [`DampingArg::describe`] for a mount, saying that its viscoelastic materials follow

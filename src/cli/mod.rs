@@ -9,6 +9,7 @@ mod design;
 mod disorder;
 mod frf;
 mod material;
+mod modes;
 mod orders;
 mod output;
 mod progress;
@@ -23,7 +24,6 @@ use clap::{Parser, Subcommand};
 pub use args::{DampingArg, EndArg};
 pub use output::OutputFile;
 pub use run::RerunTarget;
-pub use steady::{parse_rpm_range, report as steady_report};
 
 /// mountsim: periodic engine mounts, from transfer matrices to the engine on its mounts.
 #[derive(Debug, Parser)]
@@ -46,7 +46,7 @@ pub enum Command {
     /// The scene's steady state per rotor order, from the linearised model.
     Steady(steady::SteadyArgs),
     /// Natural frequencies, damping ratios and dominant motions of a scene.
-    Modes(steady::ModesArgs),
+    Modes(modes::ModesArgs),
     /// Run scenes in parallel and compare what reaches the receiver (insertion loss).
     Compare(compare::CompareArgs),
     /// Run a scene and check its RMS metrics against a baseline (exit 1 on a regression).
@@ -91,7 +91,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
             run::run(&args)?;
         }
         Command::Steady(args) => steady::run(&args)?,
-        Command::Modes(args) => steady::run_modes(&args)?,
+        Command::Modes(args) => modes::run(&args)?,
         Command::Compare(args) => compare::run_compare(&args)?,
         Command::Check(args) => return Ok(compare::run_check(&args)?),
         Command::Design(args) => design::run(&args)?,

@@ -1,10 +1,19 @@
-//! Studies over scenes: running several in parallel and comparing what reaches the
-//! receiver (insertion loss overall, per order, per octave band and per rpm band), and
-//! checking a scene's metrics against a stored baseline.
+//! Studies over scenes and mounts, the workflows behind the commands:
+//! - [`FrfReport`]: the transmissibility or dynamic stiffness of finite mounts (`frf`);
+//! - [`SteadySweep`]: a scene's steady state per order over a list of speeds (`steady`);
+//! - [`ModesReport`]: a scene's natural modes and torque roll axis (`modes`);
+//! - [`Comparison`]: several scenes run in parallel and compared by what reaches the
+//!   receiver (insertion loss overall, per order, per octave band and per rpm band;
+//!   `compare`);
+//! - [`check`]: a scene's metrics against a stored baseline (`check`);
+//! - [`orders`]: a run's order cuts beside the steady solve's (`orders`).
 
 mod baseline;
 mod compare;
+mod frf;
+mod modes;
 pub mod orders;
+mod steady;
 
 pub use baseline::{
     check, check_applies, metric_names, metrics_of, read_baseline,
@@ -14,4 +23,12 @@ pub use compare::{
     analyse, insertion_loss_db, run_model, run_scene, score, score_transient, Comparison,
     ComparisonEntry, ComparisonFile, ComparisonReport, OrderResult, SceneAnalysis, SceneRun,
     ScoredScene, TransientScore, RPM_BAND_WIDTH,
+};
+pub use frf::{
+    CurvePoints, FrfCurve, FrfPoint, FrfQuantity, FrfReport, FrfSettings, StiffnessPoint,
+};
+pub use modes::{scene_torque_axis, EnergyReport, GroupReport, ModeReport, ModesReport, TraReport};
+pub use steady::{
+    MountPhasor, MountRms, OrderRms, RpmRange, RpmRangeError, SteadySpeed, SteadySweep,
+    MAX_RANGE_SPEEDS,
 };

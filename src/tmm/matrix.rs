@@ -28,6 +28,20 @@ pub enum Damping {
 }
 
 impl Damping {
+    /// A short description for reports: the model and its law.
+    pub fn describe(&self) -> String {
+        match *self {
+            Damping::None => "none".into(),
+            Damping::Hysteretic => "hysteretic (E* = E (1 + i eta))".into(),
+            Damping::Viscous {
+                reference_omega_rad_s,
+            } => format!(
+                "viscous, reference {} Hz (E* = E (1 + i eta f / f_ref))",
+                reference_omega_rad_s / std::f64::consts::TAU
+            ),
+        }
+    }
+
     /// The factor `E* / E` at `omega_rad_s` for a material of loss factor `eta`.
     pub fn modulus_factor(&self, loss_factor: f64, omega_rad_s: f64) -> C64 {
         match *self {
