@@ -136,6 +136,12 @@ fn relative_to_scene(target: &Path, scene: &Path) -> String {
 
 /// Runs `mountsim design`.
 pub fn run(args: &DesignArgs) -> Result<()> {
+    // The free-text flag parsed before anything is read.
+    let shard = args
+        .shard
+        .as_deref()
+        .map(|s| Shard::parse(s).map_err(|e| Error::argument("--shard", e.to_string())))
+        .transpose()?;
     let mut problem = read_design_spec(&args.spec)?;
     if let Some(n) = args.samples {
         if n == 0 || n > crate::design::spec::MAX_SAMPLES {
@@ -150,11 +156,6 @@ pub fn run(args: &DesignArgs) -> Result<()> {
         problem.search.samples = n;
         problem.spec.search.samples = n;
     }
-    let shard = args
-        .shard
-        .as_deref()
-        .map(|s| Shard::parse(s).map_err(|e| Error::argument("--shard", e.to_string())))
-        .transpose()?;
     let prepare = |p: &Option<PathBuf>| {
         p.as_ref()
             .map(|p| OutputFile::prepare(p, args.force))
