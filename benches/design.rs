@@ -1,11 +1,12 @@
 //! Speed of a design study's parts on the shipped spec: one candidate evaluated (its model,
-//! static equilibrium, modes, adaptive rpm grid and steady solve), and the confirmation of
-//! a design on the 0.5 rpm grid.
+//! static equilibrium, rest state, modes, adaptive rpm grid and steady solve), the rest state
+//! alone (the full model's static balance and the linear model about it), and the
+//! confirmation of a design on the 0.5 rpm grid.
 
 use std::path::Path;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use mountsim::design::candidate::model_with_mount;
+use mountsim::design::candidate::{linear_about_rest, model_with_mount};
 use mountsim::design::search::evaluate_point;
 use mountsim::design::{read_design_spec, uniform_rpm_grid, RpmCurve};
 use mountsim::linear::LinearModel;
@@ -26,7 +27,11 @@ fn design(c: &mut Criterion) {
     let mount: MountFile =
         read_json(&root.join("scenes/mounts/designed-standard.json")).expect("the design");
     let (_, model) = model_with_mount(&problem, &mount).expect("a model");
-    let linear = LinearModel::assemble(&model);
+    let reference = LinearModel::assemble(&model);
+    group.bench_function("rest state of one design", |b| {
+        b.iter(|| linear_about_rest(&model, &reference).expect("a rest state"))
+    });
+    let linear = linear_about_rest(&model, &reference).expect("a rest state");
     let orders = model.orders();
     group.bench_function("confirm on the 0.5 rpm grid (10,001 speeds)", |b| {
         b.iter(|| {

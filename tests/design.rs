@@ -2,29 +2,20 @@
 //! resonances, the constraints, and sharded studies merged.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-use mountsim::design::candidate::{first_surge_hz, model_with_mount};
+use mountsim::design::candidate::{first_surge_hz, linear_about_rest, model_with_mount};
 use mountsim::design::objective::{adaptive_rpm_grid, grid_reach_hz, resonances};
 use mountsim::design::search::evaluate_mount;
 use mountsim::design::{read_design_spec, uniform_rpm_grid, Design, Objective, RpmCurve};
 use mountsim::linear::LinearModel;
 use mountsim::scene::{read_json, read_mount, MountFile};
 
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
+mod common;
+
+use common::{mountsim, root};
 
 fn at_root(p: &str) -> PathBuf {
     root().join(p)
-}
-
-fn mountsim(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_mountsim"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("the binary runs")
 }
 
 fn orders_of(objective: &Objective) -> Vec<f64> {
@@ -42,7 +33,9 @@ fn orders_of(objective: &Objective) -> Vec<f64> {
 #[test]
 fn the_designed_scene_in_the_time_domain_confirms_the_steady_prediction() {
     let scene = at_root("scenes/standard-designed-runup.json");
-    let (model, _) = mountsim::load_scene(&scene).expect("the designed scene loads");
+    // The linear model about the rest state, where the run starts.
+    let mountsim::CheckedScene { model, linear, .. } =
+        mountsim::load(&scene).expect("the designed scene loads");
     let (t0, t1) = (model.time.metrics_from_s, model.time.duration_s);
     let rpm = |t: f64| model.speed.state(t).1 * 60.0 / std::f64::consts::TAU;
     let (rpm0, rpm1) = (rpm(t0), rpm(t1));
@@ -50,7 +43,6 @@ fn the_designed_scene_in_the_time_domain_confirms_the_steady_prediction() {
         (rpm0 - 2000.0).abs() < 1e-6 && (rpm1 - 6000.0).abs() < 1e-6,
         "{rpm0} {rpm1}"
     );
-    let linear = LinearModel::assemble(&model);
     let predicted = RpmCurve::new(
         &linear,
         &model,
@@ -119,7 +111,7 @@ fn the_shipped_design_beats_both_baselines_within_its_constraints() {
     let orders = orders_of(&problem.objective);
     let fine = |mount: &MountFile| {
         let (_, model) = model_with_mount(&problem, mount).expect("a model");
-        let linear = LinearModel::assemble(&model);
+        let linear = linear_about_rest(&model, &LinearModel::assemble(&model)).expect("rest");
         RpmCurve::new(
             &linear,
             &model,
@@ -155,7 +147,7 @@ fn the_adaptive_rpm_grid_resolves_the_resonance_crossings() {
         .find(|b| b.label.starts_with("fig10"))
         .expect("the fig10 baseline");
     let (_, model) = model_with_mount(&problem, &fig10.mount).expect("a model");
-    let linear = LinearModel::assemble(&model);
+    let linear = linear_about_rest(&model, &LinearModel::assemble(&model)).expect("rest");
     let orders = orders_of(&problem.objective);
     let res = resonances(&linear, grid_reach_hz(6000.0, &orders));
     let narrowest = res

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use super::spec::{mount_spans, Constraints, DesignProblem};
 use crate::error::{Error, Result};
-use crate::linear::LinearModel;
+use crate::linear::{LinearModel, RestState};
 use crate::model::Model;
 use crate::mount::Mount;
 use crate::scene::{LumpingSpec, MaterialSpec, MountFile, SceneFile, SegmentSpec};
@@ -285,7 +285,16 @@ pub fn model_with_mount(problem: &DesignProblem, mount: &MountFile) -> Result<(M
     Ok((checked, model))
 }
 
-/// The properties of a mount in the problem's scene, with its linear model.
+/// The linear model of a candidate's scene about its rest state, the static balance of the
+/// full nonlinear model ([`RestState::solve`]), from the model about the unloaded reference
+/// `reference`: the model `steady` and `modes` solve, so that a scene whose rest state turns
+/// the engine is linearised alike.
+pub fn linear_about_rest(model: &Model, reference: &LinearModel) -> Result<LinearModel> {
+    RestState::solve(model, reference).map(|(_, linear)| linear)
+}
+
+/// The properties of a mount in the problem's scene, with its linear model about the
+/// unloaded reference (the static deflection is measured from there).
 pub fn properties(mount: &Mount, linear: &LinearModel) -> Result<Properties> {
     let q = linear.static_equilibrium()?;
     let mut deflection: f64 = 0.0;

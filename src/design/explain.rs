@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::candidate::{first_surge_hz, model_with_mount};
+use super::candidate::{first_surge_hz, linear_about_rest, model_with_mount};
 use super::objective::adaptive_rms_m_s2;
 use super::spec::{DesignProblem, Objective};
 use crate::error::Result;
@@ -104,7 +104,7 @@ pub fn dynamics(problem: &DesignProblem, label: &str, mount: &MountFile) -> Resu
             covered / (r.f_max_hz - r.f_min_hz)
         })
         .collect();
-    let linear = LinearModel::assemble(&model);
+    let linear = linear_about_rest(&model, &LinearModel::assemble(&model))?;
     let bodies = linear.dofs.bodies();
     // Each viscoelastic spring at the mode's own frequency (the relaxed model would put the
     // surge modes about 15 % low, undamped).

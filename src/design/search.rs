@@ -11,8 +11,8 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::candidate::{
-    continuous_coordinates, decode, dimensions, model_with_mount, properties, violations, Design,
-    Properties, Violation,
+    continuous_coordinates, decode, dimensions, linear_about_rest, model_with_mount, properties,
+    violations, Design, Properties, Violation,
 };
 use super::objective::objective_value;
 use super::spec::DesignProblem;
@@ -108,10 +108,19 @@ pub fn evaluate_file(
         Ok(v) => v,
         Err(e) => return failed(e.to_string(), violations_in),
     };
-    let linear = LinearModel::assemble(&model);
-    let props = match properties(&mount, &linear) {
+    let reference = LinearModel::assemble(&model);
+    let props = match properties(&mount, &reference) {
         Ok(p) => p,
         Err(e) => return failed(e.to_string(), violations_in),
+    };
+    let linear = match linear_about_rest(&model, &reference) {
+        Ok(linear) => linear,
+        Err(e) => {
+            return Evaluation {
+                properties: Some(props),
+                ..failed(e.to_string(), violations_in)
+            }
+        }
     };
     violations_in.extend(violations(&problem.constraints, &props));
     let objective = if violations_in.is_empty() || always_objective {

@@ -10,7 +10,7 @@ use std::path::Path;
 use serde::Serialize;
 
 use super::candidate::{
-    binding, dimensions, model_with_mount, scene_with_mount, variables_at_bounds,
+    binding, dimensions, linear_about_rest, model_with_mount, scene_with_mount, variables_at_bounds,
 };
 use super::explain::{comparison, dynamics, order_ranges, MountDynamics, OrderRange};
 use super::objective::{adaptive_rpm_grid, grid_reach_hz, resonances, uniform_rpm_grid, RpmCurve};
@@ -326,7 +326,7 @@ fn confirmed_curve(problem: &DesignProblem, mount: &MountFile) -> Result<Option<
         return Ok(None);
     };
     let (_, model) = model_with_mount(problem, mount)?;
-    let linear = LinearModel::assemble(&model);
+    let linear = linear_about_rest(&model, &LinearModel::assemble(&model))?;
     // The fine uniform grid, with the adaptive points added: a crossing narrower than the
     // uniform step is still resolved.
     let mut grid = uniform_rpm_grid(*rpm_min, *rpm_max, problem.search.confirm_step_rpm);

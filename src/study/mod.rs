@@ -27,7 +27,10 @@ pub use compare::{
 pub use frf::{
     CurvePoints, FrfCurve, FrfPoint, FrfQuantity, FrfReport, FrfSettings, StiffnessPoint,
 };
-pub use modes::{scene_torque_axis, EnergyReport, GroupReport, ModeReport, ModesReport, TraReport};
+pub use modes::{
+    closed_in_operating_range, scene_torque_axis, EnergyReport, GroupReport, ModeReport,
+    ModesReport, TraReport,
+};
 pub use steady::{
     MountPhasor, MountRms, OrderRms, RpmRange, RpmRangeError, SteadySpeed, SteadySweep,
     MAX_RANGE_SPEEDS,
