@@ -3,7 +3,8 @@
 //! picks the command (see tests/bad_inputs/README.md).
 
 use std::path::Path;
-use std::process::Command;
+
+mod common;
 
 /// The catalogue holds at least this many distinct broken files.
 const AT_LEAST: usize = 25;
@@ -60,7 +61,7 @@ fn every_bad_input_gets_its_message() {
             expected.starts_with("error: ") && expected.contains(".json"),
             "{name}: the expected message names no file: {expected}"
         );
-        let out = Command::new(env!("CARGO_BIN_EXE_mountsim"))
+        let out = common::bin()
             .args(
                 args.iter()
                     .map(|a| if *a == "FILE" { name.as_str() } else { a }),

@@ -1,14 +1,8 @@
 //! The `bands` and `frf` commands through the real binary, on the shipped mounts.
 
-use std::process::Command;
+mod common;
 
-fn mountsim(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_mountsim"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the binary runs")
-}
+use common::mountsim;
 
 fn json(args: &[&str]) -> serde_json::Value {
     let out = mountsim(args);
@@ -155,7 +149,7 @@ fn bad_arguments_are_named() {
 fn a_closed_pipe_stops_the_output_quietly() {
     use std::io::Read;
     use std::process::Stdio;
-    let mut child = Command::new(env!("CARGO_BIN_EXE_mountsim"))
+    let mut child = common::bin()
         .args([
             "frf",
             "scenes/mounts/fig10-material.json",
@@ -163,7 +157,6 @@ fn a_closed_pipe_stops_the_output_quietly() {
             "--points",
             "100000",
         ])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()

@@ -5,17 +5,8 @@
 
 mod common;
 
-use common::{entries, mountsim, stderr};
+use common::{entries, mcap_messages as messages, mountsim, stderr};
 use serde_json::Value;
-
-fn messages(bytes: &[u8], topic: &str) -> Vec<Value> {
-    mcap::MessageStream::new(bytes)
-        .expect("mcap")
-        .filter_map(|m| m.ok())
-        .filter(|m| m.channel.topic == topic)
-        .map(|m| serde_json::from_slice(&m.data).expect("json message"))
-        .collect()
-}
 
 #[test]
 fn the_csv_rows_are_the_mcap_samples() {

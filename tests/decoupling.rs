@@ -2,19 +2,19 @@
 //! section 9) against closed forms and symmetry.
 
 use std::path::Path;
-use std::process::Command;
+
+mod common;
 
 use mountsim::decoupling::{axis_angle_deg, torque_roll_axis};
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use serde_json::{json, Value};
 
 fn modes_json(scene: &Path, extra: &[&str]) -> Value {
-    let out = Command::new(env!("CARGO_BIN_EXE_mountsim"))
+    let out = common::bin()
         .arg("modes")
         .arg(scene)
         .arg("--json")
         .args(extra)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
         .expect("the binary runs");
     assert!(

@@ -4,7 +4,10 @@
 //! 1506.107 Hz.
 
 use std::path::Path;
-use std::process::Command;
+
+mod common;
+
+use common::mountsim;
 
 use mountsim::disorder::{
     ensemble, localisation_factor, weak_disorder_localisation, Disorder, Distribution, Ensemble,
@@ -748,14 +751,6 @@ fn bad_parameters_are_refused_with_their_reason() {
             .expect_err("must be refused");
         assert_eq!(e.parameter, parameter, "{e}");
     }
-}
-
-fn mountsim(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_mountsim"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the binary runs")
 }
 
 /// The command on the shipped mount: JSON with every frequency (sigma 0: the percentiles are

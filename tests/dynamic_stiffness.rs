@@ -2,10 +2,12 @@
 //! the closed forms of a uniform rod and of a spring with a mass, and the static limit.
 
 use std::path::Path;
-use std::process::Command;
 
 use mountsim::prelude::*;
 use mountsim::tmm::{dynamic_stiffness, loss_angle_deg, omega_rad_s, point_mass, spring, C64};
+
+mod common;
+use common::mountsim;
 
 /// The plain rubber mount's rod: D 43 mm, L 75 mm, E 2.45 MPa, eta 0.1, rho 1200 kg/m^3.
 const DIAMETER_M: f64 = 0.043;
@@ -146,14 +148,6 @@ fn spring_and_mass_fix_the_ends() {
         assert!((k.driving_point_n_m - C64::new(k_n_m, 0.0)).norm() < 1e-9 * k_n_m);
         assert!((k.transfer_n_m - C64::new(k_n_m, 0.0)).norm() < 1e-9 * k_n_m);
     }
-}
-
-fn mountsim(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_mountsim"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the binary runs")
 }
 
 /// `frf --kind stiffness` through the binary: JSON and CSV give the closed form of the plain

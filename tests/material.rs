@@ -4,7 +4,8 @@
 //! each single frequency, and a uniform rod against the closed form with `E*(omega)`.
 
 use std::path::Path;
-use std::process::Command;
+
+mod common;
 
 use mountsim::material::viscoelastic::{PronySeries, PronyTerm};
 use mountsim::prelude::*;
@@ -255,7 +256,7 @@ fn uniform_viscoelastic_rod_matches_the_closed_form() {
 /// fit's errors within the 5 % asked, the relaxed modulus below the glassy one.
 #[test]
 fn material_command_reports_the_law_and_its_fit() {
-    let out = Command::new(env!("CARGO_BIN_EXE_mountsim"))
+    let out = common::bin()
         .args(["material", "scenes/mounts/fig10-material-ve.json", "--json"])
         .output()
         .expect("runs");

@@ -9,36 +9,14 @@ use std::time::Duration;
 
 use serde_json::Value;
 
-fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_mountsim"));
-    c.current_dir(env!("CARGO_MANIFEST_DIR"));
-    c
-}
+mod common;
+
+use common::{bin, mcap_messages as messages, mcap_metadata as metadata};
 
 fn keep_dir() -> PathBuf {
     let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/test-recordings");
     std::fs::create_dir_all(&d).expect("target dir");
     d
-}
-
-fn messages(bytes: &[u8], topic: &str) -> Vec<Value> {
-    mcap::MessageStream::new(bytes)
-        .expect("mcap")
-        .filter_map(|m| m.ok())
-        .filter(|m| m.channel.topic == topic)
-        .map(|m| serde_json::from_slice(&m.data).expect("json message"))
-        .collect()
-}
-
-fn metadata(bytes: &[u8], name: &str) -> Option<std::collections::BTreeMap<String, String>> {
-    let summary = mcap::Summary::read(bytes)
-        .expect("readable")
-        .expect("a summary");
-    summary
-        .metadata_indexes
-        .iter()
-        .find(|i| i.name == name)
-        .map(|i| mcap::read::metadata(bytes, i).expect("metadata").metadata)
 }
 
 #[test]

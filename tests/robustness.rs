@@ -9,7 +9,6 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use mountsim::linear::LinearModel;
 use mountsim::model::Model;
@@ -20,15 +19,9 @@ use mountsim::scene::{
 use proptest::prelude::*;
 use serde_json::Value;
 
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
+mod common;
 
-fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_mountsim"));
-    c.current_dir(root());
-    c
-}
+use common::{bin, root};
 
 /// The standard periodic scene with its mount files made absolute, so that a copy can live
 /// in any folder.

@@ -3,18 +3,13 @@
 //! on a regression, and the bad inputs of comparisons and baselines.
 
 use std::path::Path;
-use std::process::Command;
+
+mod common;
+
+use common::mountsim;
 
 use mountsim::linear::LinearModel;
 use serde_json::Value;
-
-fn mountsim(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_mountsim"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the binary runs")
-}
 
 fn scenes() -> Vec<String> {
     let mut v: Vec<String> =

@@ -1,15 +1,9 @@
 //! `--uff` through the real binary: the UFF dataset 58 layout (the values are read back with
 //! pyuff in tests/run.sh, tests/python/check_uff.py) and the arguments it refuses.
 
-use std::process::Command;
+mod common;
 
-fn mountsim(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_mountsim"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the binary runs")
-}
+use common::mountsim;
 
 /// Each dataset is delimited by `    -1`, numbered `    58`, has five 80-column ID lines and
 /// records 6 to 11, then 4E20.12 lines of (real, imaginary) pairs: 2 x 200 values in 100

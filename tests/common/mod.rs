@@ -96,6 +96,28 @@ impl McapFile {
     }
 }
 
+/// The messages of `topic` in an MCAP file's bytes, as JSON, in file order.
+pub fn mcap_messages(bytes: &[u8], topic: &str) -> Vec<serde_json::Value> {
+    mcap::MessageStream::new(bytes)
+        .expect("mcap")
+        .filter_map(|m| m.ok())
+        .filter(|m| m.channel.topic == topic)
+        .map(|m| serde_json::from_slice(&m.data).expect("json message"))
+        .collect()
+}
+
+/// The metadata record `name` of an MCAP file's bytes, if it has one.
+pub fn mcap_metadata(bytes: &[u8], name: &str) -> Option<BTreeMap<String, String>> {
+    let summary = mcap::Summary::read(bytes)
+        .expect("readable")
+        .expect("a summary");
+    summary
+        .metadata_indexes
+        .iter()
+        .find(|i| i.name == name)
+        .map(|i| mcap::read::metadata(bytes, i).expect("metadata").metadata)
+}
+
 /// Writes `text` to `dir/name`.
 pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     let path = dir.join(name);
