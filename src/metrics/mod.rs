@@ -330,9 +330,15 @@ impl Recorder for MetricsRecorder {
             self.times_s.push(s.time_s);
             self.rpm.push(s.rpm);
             self.crank_angle_rad.push(s.crank_angle_rad);
-            for (i, m) in s.mounts.iter().enumerate() {
-                self.transmitted_m_s2[i].push(m.transmitted_acceleration_m_s2);
-                self.bottom_force_n[i].push(m.bottom_force_n);
+            // Zipped, not indexed: a sample before `start` (no series yet) is not kept
+            // rather than a panic.
+            let series = self
+                .transmitted_m_s2
+                .iter_mut()
+                .zip(&mut self.bottom_force_n);
+            for ((a, f), m) in series.zip(s.mounts) {
+                a.push(m.transmitted_acceleration_m_s2);
+                f.push(m.bottom_force_n);
             }
             self.engine_m_s2.push(engine);
         }

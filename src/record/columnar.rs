@@ -376,6 +376,9 @@ impl Recorder for ParquetRecorder {
     }
 
     fn record(&mut self, sample: &Sample<'_>) -> Result<()> {
+        if self.columns.is_empty() {
+            return Err(self.parquet_error("a sample before the run started"));
+        }
         row_of(sample, self.receiver_is_body, &mut self.row);
         for (c, v) in self.columns.iter_mut().zip(&self.row) {
             c.push(*v);
