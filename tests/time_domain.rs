@@ -13,6 +13,9 @@ use mountsim::sim::{self, RunOptions, Simulation};
 use nalgebra::DVector;
 use serde_json::{json, Value};
 
+#[path = "common/swept_response.rs"]
+mod swept_response;
+
 fn scene_value(name: &str) -> Value {
     let text = std::fs::read_to_string(format!("scenes/{name}.json")).expect("shipped scene");
     serde_json::from_str(&text).expect("valid JSON")
@@ -352,55 +355,71 @@ fn runs_are_deterministic() {
     }
 }
 
-/// A run-up of the plain scene from 1000 to 6000 rpm over 5 s: the time domain's
-/// mean-square transmitted acceleration in 500 rpm bands against the steady solve's,
-/// averaged over the same speeds (the sweep is slow enough to be quasi-steady there).
+/// The viscous standard run-ups from 1000 to 6000 rpm over 5 s (plain: the 3000 rpm scene run
+/// up; periodic: the shipped one) against the linear model's exact response to the same swept
+/// excitation (a direct frequency-domain solve, `tests/common/swept_response.rs`), in 500 rpm
+/// bands from 1500 rpm: within 1 % in every band. Against the steady solve averaged over each
+/// band's speeds, from 2000 rpm (t = 1 s, the start of the metric window, docs/physics.md
+/// section 5: before it the sudden start still rings in the lightly damped rigid-body modes,
+/// which the swept reference has and no steady solve can): within 1 % where the sweep is
+/// quasi-steady. The periodic mount's dashpots give its first surge mode (115 Hz) a loss factor
+/// of only 0.023, a half-power bandwidth of 2.7 Hz that order 2 sweeps through in 0.08 s, about
+/// its decay time: the bands either side of the crossing (about 3460 rpm) are far from steady
+/// (the swept response lags and rings), and the run follows the swept reference there too.
 #[test]
-fn run_up_matches_steady_solve_in_rpm_bands() {
-    let mut v = scene_value("standard-plain-3000rpm");
-    v["speed"] = json!({ "run_up": { "start_rpm": 1000.0, "end_rpm": 6000.0, "start_s": 0.0, "end_s": 5.0 } });
-    v["time"] = json!({ "duration_s": 5.0, "dt_s": 2.0e-5, "record_rate_hz": 10000.0, "metrics_from_s": 0.0 });
-    let model = model_of(&v);
-    let m = run(&model);
-    let linear = LinearModel::assemble(&model);
-    let mut worst = 0.0f64;
-    // Bands from 2000 rpm, i.e. from t = 1 s, the start of the metric window (docs/physics.md,
-    // section 5): before it the sudden start still rings in the lightly damped rigid-body
-    // modes (measured: +3.3 % in 1500-2000 rpm), which no steady solve has.
-    for band in 2..10 {
-        let (lo, hi) = (1000.0 + 500.0 * band as f64, 1500.0 + 500.0 * band as f64);
-        let in_band: Vec<usize> = (0..m.times_s.len())
-            .filter(|&k| m.rpm[k] >= lo && m.rpm[k] < hi)
-            .collect();
-        let time_ms: f64 = (0..4)
-            .map(|i| {
-                in_band
-                    .iter()
-                    .map(|&k| m.transmitted_m_s2[i][k].powi(2))
-                    .sum::<f64>()
-                    / in_band.len() as f64
-            })
-            .sum::<f64>()
-            / 4.0;
-        let n = 200;
-        let steady_ms: f64 = (0..n)
-            .map(|j| {
-                let rpm = lo + (hi - lo) * (j as f64 + 0.5) / n as f64;
-                linear
-                    .steady(&model, rpm)
-                    .overall_transmitted_rms_m_s2(4)
-                    .powi(2)
-            })
-            .sum::<f64>()
-            / n as f64;
-        let err = (time_ms.sqrt() - steady_ms.sqrt()).abs() / steady_ms.sqrt();
-        eprintln!(
-            "{lo:.0}-{hi:.0} rpm: time domain {:.5e}, steady {:.5e} m/s^2 ({:+.2} %)",
-            time_ms.sqrt(),
-            steady_ms.sqrt(),
-            100.0 * (time_ms.sqrt() - steady_ms.sqrt()) / steady_ms.sqrt()
+fn run_up_matches_the_swept_response_in_rpm_bands() {
+    let mut plain = scene_value("standard-plain-3000rpm");
+    plain["speed"] = json!({ "run_up": { "start_rpm": 1000.0, "end_rpm": 6000.0, "start_s": 0.0, "end_s": 5.0 } });
+    plain["time"] = json!({ "duration_s": 5.0, "dt_s": 2.0e-5, "record_rate_hz": 10000.0, "metrics_from_s": 0.0 });
+    let mut periodic = scene_value("standard-periodic-runup");
+    periodic["time"]["metrics_from_s"] = json!(0.0);
+    for (name, v, crossing) in [
+        ("plain", plain, None),
+        ("periodic", periodic, Some((3500.0, 4500.0))),
+    ] {
+        let model = model_of(&v);
+        let m = run(&model);
+        let linear = LinearModel::assemble(&model);
+        let run_up = swept_response::scene_run_up(&v);
+        let rotors = swept_response::scene_rotors(&v);
+        let reference = swept_response::swept_response(
+            &linear,
+            |t| swept_response::engine_force(&rotors, &run_up, t),
+            model.time.duration_s,
+            2_500.0,
+            model.time.duration_s + 40.0,
         );
-        worst = worst.max(err);
+        let bands = swept_response::bands(
+            &m.times_s,
+            &m.transmitted_m_s2,
+            &reference,
+            &run_up,
+            &linear,
+            &model,
+            (1500.0, 6000.0, 500.0),
+        );
+        for b in &bands {
+            eprintln!("{}", b.report(name));
+            assert!(
+                b.run_vs_reference().abs() < 0.01,
+                "{name} {}-{} rpm: run against the swept response {:+.4}",
+                b.lo_rpm,
+                b.hi_rpm,
+                b.run_vs_reference()
+            );
+            let quasi_steady = match crossing {
+                Some((from, to)) => b.hi_rpm <= from || b.lo_rpm >= to,
+                None => true,
+            };
+            if b.lo_rpm >= 2000.0 && quasi_steady {
+                assert!(
+                    b.run_vs_steady().abs() < 0.01,
+                    "{name} {}-{} rpm: run against steady {:+.4}",
+                    b.lo_rpm,
+                    b.hi_rpm,
+                    b.run_vs_steady()
+                );
+            }
+        }
     }
-    assert!(worst < 0.03, "worst band error {worst}");
 }

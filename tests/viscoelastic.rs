@@ -15,6 +15,9 @@ use mountsim::sim::{self, ChainState, RunOptions};
 use mountsim::tmm::{omega_rad_s, stop_bands, StopBand, C64};
 use serde_json::{json, Value};
 
+#[path = "common/swept_response.rs"]
+mod swept_response;
+
 fn shipped(name: &str) -> Mount {
     mountsim::scene::read_mount(Path::new(&format!("scenes/mounts/{name}.json")))
         .expect("shipped mount")
@@ -375,71 +378,158 @@ fn viscoelastic_time_domain_matches_steady_solve() {
     }
 }
 
-/// The shipped viscoelastic run-ups (1000 to 6000 rpm over 5 s): the time domain's
-/// mean-square transmitted acceleration in 500 rpm bands from 2000 rpm against the steady
-/// solve's, averaged over the same speeds. The plain mount within 1 % in every band
-/// (measured: 0.24 % at worst). The periodic mount's order 2 crosses its first surge mode
-/// (133 Hz) at 4000 rpm, where a sweep of 1000 rpm/s is not quasi-steady: the response lags
-/// the speed, so the band below the crossing loses what the band above gains (measured:
-/// -5.1 % in 3500-4000 rpm, +4.7 % in 4000-4500 rpm, the two together within 0.4 %); it is
-/// held to 6 % per band, and within 1 % everywhere else.
+/// The shipped viscoelastic run-ups (1000 to 6000 rpm over 5 s) against the linear model's
+/// exact response to the same swept excitation (a direct frequency-domain solve that assumes
+/// no quasi-steadiness, `tests/common/swept_response.rs`), in 500 rpm bands from 1500 rpm:
+/// the run's transmitted RMS within 1 % of the swept reference's in every band. And against
+/// the steady solve averaged over each band's speeds: within 1 % wherever the sweep is
+/// quasi-steady, i.e. everywhere for the plain mount; for the periodic one except the two
+/// bands where order 2 crosses the first surge mode (133 Hz at about 3990 rpm). There the
+/// swept reference itself departs from steady by the same amount as the run (the response
+/// lags the speed: the band below loses what the band above gains), which the slow sweep in
+/// `viscoelastic_slow_run_up_converges_to_steady` removes.
 #[test]
-fn viscoelastic_run_up_matches_steady_solve_in_rpm_bands() {
-    for (name, tolerance, crossing) in [
-        ("standard-plain-ve-runup", 0.01, None),
-        (
-            "standard-periodic-ve-runup",
-            0.01,
-            Some((3500.0, 4500.0, 0.06)),
-        ),
+fn viscoelastic_run_up_matches_the_swept_response_in_rpm_bands() {
+    for (name, crossing) in [
+        ("standard-plain-ve-runup", None),
+        ("standard-periodic-ve-runup", Some((3500.0, 4500.0))),
     ] {
-        let model = model_of(&scene_value(name));
+        let mut v = scene_value(name);
+        v["time"]["metrics_from_s"] = json!(0.0);
+        let model = model_of(&v);
         let m = run(&model);
         let linear = LinearModel::assemble(&model);
-        let mounts = model.mounts.len();
-        let mut worst = 0.0f64;
-        for band in 2..10 {
-            let (lo, hi) = (1000.0 + 500.0 * band as f64, 1500.0 + 500.0 * band as f64);
-            let in_band: Vec<usize> = (0..m.times_s.len())
-                .filter(|&k| m.rpm[k] >= lo && m.rpm[k] < hi)
-                .collect();
-            let time_ms: f64 = (0..mounts)
-                .map(|i| {
-                    in_band
-                        .iter()
-                        .map(|&k| m.transmitted_m_s2[i][k].powi(2))
-                        .sum::<f64>()
-                        / in_band.len() as f64
-                })
-                .sum::<f64>()
-                / mounts as f64;
-            let n = 200;
-            let steady_ms: f64 = (0..n)
-                .map(|j| {
-                    let rpm = lo + (hi - lo) * (j as f64 + 0.5) / n as f64;
-                    linear
-                        .steady(&model, rpm)
-                        .overall_transmitted_rms_m_s2(mounts)
-                        .powi(2)
-                })
-                .sum::<f64>()
-                / n as f64;
-            let err = (time_ms.sqrt() - steady_ms.sqrt()).abs() / steady_ms.sqrt();
-            eprintln!(
-                "{name} {lo:.0}-{hi:.0} rpm: time domain {:.5e}, steady {:.5e} m/s^2 ({:+.2} %)",
-                time_ms.sqrt(),
-                steady_ms.sqrt(),
-                100.0 * (time_ms.sqrt() - steady_ms.sqrt()) / steady_ms.sqrt()
+        let run_up = swept_response::scene_run_up(&v);
+        let rotors = swept_response::scene_rotors(&v);
+        let reference = swept_response::swept_response(
+            &linear,
+            |t| swept_response::engine_force(&rotors, &run_up, t),
+            model.time.duration_s,
+            2_500.0,
+            model.time.duration_s + 40.0,
+        );
+        let bands = swept_response::bands(
+            &m.times_s,
+            &m.transmitted_m_s2,
+            &reference,
+            &run_up,
+            &linear,
+            &model,
+            (1500.0, 6000.0, 500.0),
+        );
+        for b in &bands {
+            eprintln!("{}", b.report(name));
+            assert!(
+                b.run_vs_reference().abs() < 0.01,
+                "{name} {}-{} rpm: run against the swept response {:+.4}",
+                b.lo_rpm,
+                b.hi_rpm,
+                b.run_vs_reference()
             );
+            // The steady comparison, from 2000 rpm (t = 1 s): before it the sudden start
+            // still rings in the lightly damped rigid-body modes, which the swept reference
+            // has and no steady solve can.
+            if b.lo_rpm < 2000.0 {
+                continue;
+            }
             match crossing {
-                Some((from, to, allowed)) if lo >= from && hi <= to => {
-                    assert!(err < allowed, "{name} {lo}-{hi} rpm: {err}")
+                Some((from, to)) if b.lo_rpm >= from && b.hi_rpm <= to => {
+                    assert!(
+                        b.reference_vs_steady().abs() > 0.03,
+                        "{name} {}-{} rpm: the sweep was expected not to be quasi-steady here",
+                        b.lo_rpm,
+                        b.hi_rpm
+                    );
+                    assert!(
+                        (b.run_vs_steady() - b.reference_vs_steady()).abs() < 0.01,
+                        "{name} {}-{} rpm",
+                        b.lo_rpm,
+                        b.hi_rpm
+                    );
                 }
-                _ => worst = worst.max(err),
+                _ => assert!(
+                    b.run_vs_steady().abs() < 0.01,
+                    "{name} {}-{} rpm: run against steady {:+.4}",
+                    b.lo_rpm,
+                    b.hi_rpm,
+                    b.run_vs_steady()
+                ),
             }
         }
-        assert!(worst < tolerance, "{name}: worst band error {worst}");
     }
+}
+
+/// The crossing of order 2 with the periodic mount's first surge mode (133 Hz, loss factor
+/// 0.1, so a half-power bandwidth of 13 Hz and a decay time `1 / (zeta omega)` of 24 ms): at
+/// 1000 rpm/s order 2 sweeps 33 Hz/s and the response lags the speed by about that decay
+/// time, 24 rpm, so the 500 rpm bands either side of the crossing differ from steady by a few
+/// per cent. The lag, and with it the difference, scales with the sweep rate: the same
+/// run-up over 20 s and 50 s (swept reference), and a run over 50 s, converge to steady.
+#[test]
+fn viscoelastic_slow_run_up_converges_to_steady() {
+    let mut worst_by_duration = Vec::new();
+    for duration_s in [5.0, 20.0, 50.0] {
+        let mut v = scene_value("standard-periodic-ve-runup");
+        v["speed"]["run_up"]["end_s"] = json!(duration_s);
+        v["time"]["duration_s"] = json!(duration_s);
+        v["time"]["record_rate_hz"] = json!(2_500.0);
+        v["time"]["metrics_from_s"] = json!(0.0);
+        let model = model_of(&v);
+        let linear = LinearModel::assemble(&model);
+        let run_up = swept_response::scene_run_up(&v);
+        let rotors = swept_response::scene_rotors(&v);
+        let reference = swept_response::swept_response(
+            &linear,
+            |t| swept_response::engine_force(&rotors, &run_up, t),
+            duration_s,
+            2_500.0,
+            duration_s + 40.0,
+        );
+        // The 50 s sweep is also run; the shorter ones use the reference in its place.
+        let slow_run = (duration_s == 50.0).then(|| run(&model));
+        let (times, transmitted) = match &slow_run {
+            Some(m) => (m.times_s.clone(), m.transmitted_m_s2.clone()),
+            None => (
+                (0..reference.transmitted_m_s2[0].len())
+                    .map(|k| k as f64 / 2_500.0)
+                    .collect(),
+                reference.transmitted_m_s2.clone(),
+            ),
+        };
+        let bands = swept_response::bands(
+            &times,
+            &transmitted,
+            &reference,
+            &run_up,
+            &linear,
+            &model,
+            (3500.0, 4500.0, 500.0),
+        );
+        let mut worst = 0.0f64;
+        for b in &bands {
+            eprintln!("{}", b.report(&format!("periodic ve over {duration_s} s")));
+            worst = worst.max(b.reference_vs_steady().abs());
+            if slow_run.is_some() {
+                assert!(b.run_vs_reference().abs() < 0.01);
+                assert!(
+                    b.run_vs_steady().abs() < 0.01,
+                    "50 s run-up {}-{} rpm: run against steady {:+.4}",
+                    b.lo_rpm,
+                    b.hi_rpm,
+                    b.run_vs_steady()
+                );
+            }
+        }
+        worst_by_duration.push((duration_s, worst));
+    }
+    eprintln!("worst swept-against-steady band by sweep duration: {worst_by_duration:?}");
+    // First order in the sweep rate: ten times slower, about ten times closer.
+    let (fast, slow) = (worst_by_duration[0].1, worst_by_duration[2].1);
+    assert!(
+        fast > 0.03,
+        "the 5 s sweep departs from steady at the crossing"
+    );
+    assert!(slow < 0.01 && slow < fast / 5.0, "{worst_by_duration:?}");
 }
 
 /// `modes` with viscoelastic springs: every mode below 700 Hz of the viscoelastic standard
