@@ -153,3 +153,42 @@ pub fn check_lumped(f_max_hz: Option<f64>) -> Result<Option<f64>> {
         other => Ok(other),
     }
 }
+
+/// Where `--rerun` sends the recording.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RerunTarget {
+    /// Spawn a viewer.
+    Spawn,
+    /// Connect to a running viewer (default address if None).
+    Connect(Option<String>),
+    /// Save to an .rrd file.
+    Save(PathBuf),
+}
+
+impl RerunTarget {
+    /// Parses `spawn`, `connect`, `connect=ADDR` or `save=FILE`.
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "spawn" => Ok(RerunTarget::Spawn),
+            "connect" => Ok(RerunTarget::Connect(None)),
+            _ => {
+                if let Some(addr) = s.strip_prefix("connect=") {
+                    if addr.is_empty() {
+                        return Err(Error::argument("--rerun", "connect= needs an address"));
+                    }
+                    Ok(RerunTarget::Connect(Some(addr.to_string())))
+                } else if let Some(file) = s.strip_prefix("save=") {
+                    if file.is_empty() {
+                        return Err(Error::argument("--rerun", "save= needs a file name"));
+                    }
+                    Ok(RerunTarget::Save(PathBuf::from(file)))
+                } else {
+                    Err(Error::argument(
+                        "--rerun",
+                        format!("expected spawn, connect[=ADDR] or save=FILE.rrd (got \"{s}\")"),
+                    ))
+                }
+            }
+        }
+    }
+}

@@ -21,9 +21,8 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-pub use args::{DampingArg, EndArg};
+pub use args::{DampingArg, EndArg, RerunTarget};
 pub use output::OutputFile;
-pub use run::RerunTarget;
 
 /// mountsim: periodic engine mounts, from transfer matrices to the engine on its mounts.
 #[derive(Debug, Parser)]

@@ -72,3 +72,19 @@ impl crate::progress::Progress for StageBars {
         }
     }
 }
+
+/// A run's bar over its simulated time, hidden unless `show`, and the callback that moves it
+/// ([`crate::study::Watch::progress`]); the bar counts milliseconds.
+pub fn simulated_time(show: bool, duration_s: f64) -> (ProgressBar, impl Fn(f64) + Sync) {
+    let bar = bar(
+        show,
+        (duration_s * 1000.0) as u64,
+        "{bar:40} {msg} simulated, {per_sec} ms/s, ETA {eta}",
+    );
+    let moved = bar.clone();
+    let progress = move |t: f64| {
+        moved.set_position((t * 1000.0) as u64);
+        moved.set_message(format!("{t:.3} s"));
+    };
+    (bar, progress)
+}

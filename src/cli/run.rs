@@ -1,23 +1,20 @@
-//! `mountsim run`: the scene in the time domain, with a summary of what reaches the
-//! receiver.
+//! `mountsim run`: the scene in the time domain ([`crate::study::Run`]), with a summary of
+//! what reaches the receiver; the recordings asked for are kept when written whole.
 
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
 
+use super::args::RerunTarget;
 use super::output::{check_distinct, outln, print_json, OutputFile};
-use super::signals;
+use super::{progress, signals};
 use crate::error::{Error, Result};
-use crate::metrics::{MetricsRecorder, RunSummary, SharedMetrics};
-#[cfg(feature = "parquet")]
-use crate::record::columnar::ParquetRecorder;
-use crate::record::columnar::{self, CsvRecorder};
-use crate::record::mcap::{McapOptions, McapRecorder};
-use crate::record::wav::WavRecorder;
-use crate::record::Recorder;
-use crate::sim::{self, RunOptions};
+use crate::metrics::RunSummary;
+use crate::study::run::{
+    FileTarget, Recordings, RerunSink, Run, RunCost, RunReport, Watch, MAX_COMPUTE_S,
+    MAX_OUTPUT_BYTES,
+};
+use crate::CheckedScene;
 
 /// Arguments of `mountsim run`.
 #[derive(Debug, Args)]
@@ -78,90 +75,18 @@ pub struct RunArgs {
     pub allow_large: bool,
 }
 
-/// The largest estimated recording a run writes without `--allow-large`, bytes.
-pub const MAX_OUTPUT_BYTES: f64 = 20e9;
-
-/// The longest estimated computing time a run takes without `--allow-large`, s.
-pub const MAX_COMPUTE_S: f64 = 12.0 * 3600.0;
-
-/// Compressed MCAP bytes per recorded value (JSON numbers of 17 digits compress poorly):
-/// measured on the standard periodic scene, 782 B per sample of 65 values.
-const MCAP_BYTES_PER_VALUE: f64 = 12.0;
-
-/// Computing time per body step and per chain-node update, s: together the 3.1 us per step
-/// of the standard periodic scene that criterion measured on the development machine
-/// (2 cores; `benches/simulation.rs`), of which 0.8 us are its chains' node updates. A
-/// rough guide for refusing absurd runs, not a prediction.
-const STEP_COST_S: f64 = 2.3e-6;
-const NODE_UPDATE_COST_S: f64 = 5e-9;
-
 /// Refuses, before any work, a run whose recordings or computing time would be absurd,
 /// with the estimates and the flag that allows it.
-fn check_run_size(
-    model: &crate::model::Model,
-    args: &RunArgs,
-    outputs: &[Option<&Path>],
-) -> Result<()> {
+fn check_run_size(scene: &CheckedScene, args: &RunArgs, cost: &RunCost) -> Result<()> {
     if args.allow_large {
         return Ok(());
     }
-    let steps = model.time.duration_s / model.time.dt_s;
-    let samples = model.time.duration_s * model.time.record_rate_hz;
-    let nodes: usize = model.mounts.iter().map(|m| m.interior_nodes() + 2).sum();
-    let node_updates = steps * (model.time.chain_substeps * nodes) as f64;
-    let compute_s = steps * STEP_COST_S + node_updates * NODE_UPDATE_COST_S;
-    let body_values = if matches!(model.receiver, crate::model::Receiver::Body { .. }) {
-        38
-    } else {
-        19
-    };
-    let values = body_values
-        + 3 * model.mounts.len()
-        + 3
-        + 3 * model.rotors.len()
-        + if args.nodes {
-            nodes + model.mounts.len()
-        } else {
-            0
-        };
-    let files = outputs.iter().filter(|o| o.is_some()).count();
-    // The tables and the sound have estimates of their own (record::columnar, record::wav).
-    let columns = columnar::column_count(
-        model.mounts.len(),
-        matches!(model.receiver, crate::model::Receiver::Body { .. }),
-    );
-    let scene_bytes = std::fs::metadata(&args.scene).map_or(0, |m| m.len() as usize);
-    let parts = [
-        (
-            "MCAP/Rerun",
-            samples * values as f64 * MCAP_BYTES_PER_VALUE * files as f64,
-        ),
-        (
-            "CSV",
-            args.csv
-                .as_ref()
-                .map_or(0.0, |_| columnar::estimated_csv_bytes(samples, columns)),
-        ),
-        (
-            "Parquet",
-            args.parquet.as_ref().map_or(0.0, |_| {
-                columnar::estimated_parquet_bytes(samples, columns, scene_bytes)
-            }),
-        ),
-        (
-            "WAV",
-            args.wav.as_ref().map_or(0.0, |_| {
-                crate::record::wav::estimated_wav_bytes(
-                    model.time.duration_s,
-                    model.time.record_rate_hz,
-                )
-            }),
-        ),
-    ];
-    let bytes: f64 = parts.iter().map(|p| p.1).sum();
+    let time = &scene.model.time;
     let gb = |b: f64| b / 1e9;
+    let bytes = cost.bytes();
     if bytes > MAX_OUTPUT_BYTES {
-        let each: Vec<String> = parts
+        let each: Vec<String> = cost
+            .parts
             .iter()
             .filter(|p| p.1 > 0.0)
             .map(|(what, b)| format!("{what} {:.1} GB", gb(*b)))
@@ -169,27 +94,28 @@ fn check_run_size(
         return Err(Error::argument(
             "--allow-large",
             format!(
-                "{}: {:.0} s at {} Hz would write about {:.1} GB ({}; {:.0} samples of {values} values{}; the limit is {:.0} GB); shorten --duration, or pass --allow-large if you mean it",
+                "{}: {:.0} s at {} Hz would write about {:.1} GB ({}; {:.0} samples of {} values{}; the limit is {:.0} GB); shorten --duration, or pass --allow-large if you mean it",
                 args.scene.display(),
-                model.time.duration_s,
-                model.time.record_rate_hz,
+                time.duration_s,
+                time.record_rate_hz,
                 gb(bytes),
                 each.join(", "),
-                samples,
+                cost.samples,
+                cost.values,
                 if args.nodes { ", node displacements included" } else { "" },
                 gb(MAX_OUTPUT_BYTES)
             ),
         ));
     }
-    if compute_s > MAX_COMPUTE_S {
+    if cost.compute_s > MAX_COMPUTE_S {
         return Err(Error::argument(
             "--allow-large",
             format!(
                 "{}: {:.3e} steps of {} s would take about {:.1} h of computing (the limit is {:.0} h); shorten --duration, or pass --allow-large if you mean it",
                 args.scene.display(),
-                steps,
-                model.time.dt_s,
-                compute_s / 3600.0,
+                cost.steps,
+                time.dt_s,
+                cost.compute_s / 3600.0,
                 MAX_COMPUTE_S / 3600.0
             ),
         ));
@@ -197,42 +123,48 @@ fn check_run_size(
     Ok(())
 }
 
-/// Runs `mountsim run`.
-pub fn run(args: &RunArgs) -> Result<RunSummary> {
-    let crate::CheckedScene {
-        model,
-        equilibrium,
-        text,
-        ..
-    } = crate::load(&args.scene)?;
-    let model = match (args.duration, args.test_duration) {
-        (Some(d), _) => {
-            if !(d.is_finite() && d > 0.0) {
-                return Err(Error::argument(
-                    "--duration",
-                    format!("must be positive and finite (got {d})"),
-                ));
-            }
-            let from = model.time.metrics_from_s.min(0.5 * d);
-            model.with_duration(d, from)
+/// The scene over `--duration` or `--test-duration`, checked.
+fn scene_over_duration(args: &RunArgs) -> Result<CheckedScene> {
+    let scene = crate::load(&args.scene)?;
+    match args.duration {
+        Some(d) if !(d.is_finite() && d > 0.0) => Err(Error::argument(
+            "--duration",
+            format!("must be positive and finite (got {d})"),
+        )),
+        Some(d) => {
+            let from = scene.model.time.metrics_from_s.min(0.5 * d);
+            Ok(scene.with_duration(d, from))
         }
-        (None, true) => match model.time.test_window_s {
-            Some((d, from)) => model.with_duration(d, from),
-            None => model,
-        },
-        (None, false) => model,
-    };
-    for w in &model.warnings {
-        eprintln!("warning: {w}");
+        None => Ok(scene.with_test_window(args.test_duration)),
     }
-    let rerun_target = match &args.rerun {
-        Some(mode) => Some(RerunTarget::parse(mode)?),
-        None => None,
-    };
-    let rrd_path = match &rerun_target {
-        Some(RerunTarget::Save(p)) => Some(p.as_path()),
-        _ => None,
-    };
+}
+
+/// The index of the mount `--wav` writes: `--wav-mount`'s, or the first.
+fn wav_mount(args: &RunArgs, scene: &CheckedScene) -> Result<Option<usize>> {
+    let mounts = &scene.model.mounts;
+    match (&args.wav, &args.wav_mount) {
+        (None, _) => Ok(None),
+        (Some(_), None) => Ok(Some(0)),
+        (Some(_), Some(name)) => match mounts.iter().position(|m| &m.name == name) {
+            Some(i) => Ok(Some(i)),
+            None => Err(Error::argument(
+                "--wav-mount",
+                format!(
+                    "{}: no mount named \"{name}\" (the scene's mounts: {})",
+                    args.scene.display(),
+                    mounts
+                        .iter()
+                        .map(|m| m.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            )),
+        },
+    }
+}
+
+/// Refuses two outputs that name one file.
+fn outputs_distinct(args: &RunArgs, rrd_path: Option<&Path>) -> Result<()> {
     let named: Vec<(&str, &Path)> = [
         ("--mcap", args.mcap.as_deref()),
         ("--rerun save=", rrd_path),
@@ -244,34 +176,54 @@ pub fn run(args: &RunArgs) -> Result<RunSummary> {
     .into_iter()
     .filter_map(|(flag, p)| p.map(|p| (flag, p)))
     .collect();
-    check_distinct(&named)?;
-    let outputs = [args.mcap.as_deref(), rrd_path];
-    let wav_mount = match (&args.wav, &args.wav_mount) {
-        (None, _) => None,
-        (Some(_), None) => Some(0),
-        (Some(_), Some(name)) => Some(
-            model
-                .mounts
-                .iter()
-                .position(|m| &m.name == name)
-                .ok_or_else(|| {
-                    Error::argument(
-                        "--wav-mount",
-                        format!(
-                            "{}: no mount named \"{name}\" (the scene's mounts: {})",
-                            args.scene.display(),
-                            model
-                                .mounts
-                                .iter()
-                                .map(|m| m.name.as_str())
-                                .collect::<Vec<_>>()
-                                .join(", ")
-                        ),
-                    )
-                })?,
-        ),
+    check_distinct(&named)
+}
+
+/// Runs `mountsim run`.
+pub fn run(args: &RunArgs) -> Result<RunSummary> {
+    // The free-text flag parsed before anything is read.
+    let rerun_target = args.rerun.as_deref().map(RerunTarget::parse).transpose()?;
+    if cfg!(not(feature = "rerun")) && rerun_target.is_some() {
+        return Err(Error::argument(
+            "--rerun",
+            "Rerun output needs the `rerun` feature (build with default features)",
+        ));
+    }
+    if cfg!(not(feature = "parquet")) && args.parquet.is_some() {
+        return Err(Error::argument(
+            "--parquet",
+            "Parquet output needs the `parquet` feature (build with default features)",
+        ));
+    }
+    let scene = scene_over_duration(args)?;
+    for w in &scene.model.warnings {
+        eprintln!("warning: {w}");
+    }
+    let rrd_path = match &rerun_target {
+        Some(RerunTarget::Save(p)) => Some(p.as_path()),
+        _ => None,
     };
-    check_run_size(&model, args, &outputs)?;
+    outputs_distinct(args, rrd_path)?;
+    let wav_mount = wav_mount(args, &scene)?;
+    // The files are not prepared yet: only which recordings are asked for counts here.
+    let planned = |p: &Option<PathBuf>| {
+        p.as_ref().map(|p| FileTarget {
+            write_path: p.clone(),
+            name: p.clone(),
+        })
+    };
+    let asked = Recordings {
+        csv: planned(&args.csv),
+        parquet: planned(&args.parquet),
+        wav: planned(&args.wav).zip(wav_mount),
+        node_displacements: args.nodes,
+        ..Recordings::default()
+    };
+    let streams = [args.mcap.is_some(), rrd_path.is_some()]
+        .iter()
+        .filter(|s| **s)
+        .count();
+    check_run_size(&scene, args, &RunCost::estimate(&scene, &asked, streams))?;
     if let Some(g) = args.display_gain {
         if !(g.is_finite() && g > 0.0) {
             return Err(Error::argument(
@@ -280,301 +232,45 @@ pub fn run(args: &RunArgs) -> Result<RunSummary> {
             ));
         }
     }
-    // What the 3D views draw, and at what scales (record::geometry).
-    let geometry = crate::record::geometry::SceneGeometry::of(&model);
-    let display_gain =
-        |g: &crate::record::geometry::SceneGeometry| args.display_gain.unwrap_or(g.display_gain);
-    let mcap_file = match &args.mcap {
-        Some(p) => Some(OutputFile::prepare(p, args.force)?),
-        None => None,
+    let files = Files::prepare(args, rrd_path)?;
+    let target = |f: &Option<OutputFile>| {
+        f.as_ref().map(|f| FileTarget {
+            write_path: f.partial_path().to_path_buf(),
+            name: f.target().to_path_buf(),
+        })
     };
-    let rrd_file = match &rerun_target {
-        Some(RerunTarget::Save(p)) => Some(OutputFile::prepare(p, args.force)?),
-        _ => None,
-    };
-    let prepare = |p: &Option<PathBuf>| -> Result<Option<OutputFile>> {
-        p.as_deref()
-            .map(|p| OutputFile::prepare(p, args.force))
-            .transpose()
-    };
-    let csv_file = prepare(&args.csv)?;
-    let parquet_file = prepare(&args.parquet)?;
-    let wav_file = prepare(&args.wav)?;
-    let uff_file = prepare(&args.uff)?;
-    // The time histories for --uff: every recorded sample from t = 0.
-    let mut histories = uff_file
-        .as_ref()
-        .map(|_| MetricsRecorder::new(0.0, Vec::new()));
-    #[cfg(feature = "rerun")]
-    let mut rerun = match &rerun_target {
-        Some(target) => {
-            let options = crate::record::rerun::RerunOptions {
-                display_gain: display_gain(&geometry),
-                geometry: Some(geometry.clone()),
-            };
-            Some(match (target, &rrd_file) {
-                (RerunTarget::Save(_), Some(f)) => crate::record::rerun::RerunRecorder::save_named(
-                    f.partial_path(),
-                    f.target(),
-                    options,
-                )?,
-                (RerunTarget::Connect(addr), _) => {
-                    crate::record::rerun::RerunRecorder::connect(addr.as_deref(), options)?
-                }
-                _ => crate::record::rerun::RerunRecorder::spawn(options)?,
-            })
-        }
-        None => None,
-    };
-    #[cfg(feature = "rerun")]
-    if let (Some(r), Some(first)) = (&rerun, model.mounts.first()) {
-        // The first mount's band diagram beside the run (alpha per cell against frequency).
-        let cell = first.mount.continuum_cell(crate::tmm::Damping::Hysteretic);
-        let frequencies: Vec<f64> = (0..=500).map(|i| 10.0 + 10.0 * i as f64).collect();
-        let mut mu = Vec::new();
-        crate::tmm::band_structure_into(&cell, &frequencies, &mut mu);
-        let alpha: Vec<f64> = mu.iter().map(|m| m.alpha_np).collect();
-        r.log_band_diagram(&frequencies, &alpha)?;
-    }
-    #[cfg(not(feature = "rerun"))]
-    if rerun_target.is_some() {
-        return Err(Error::argument(
-            "--rerun",
-            "Rerun output needs the `rerun` feature (build with default features)",
-        ));
-    }
-    // Only the summary is kept: memory stays flat however long the run.
-    let mut metrics = SharedMetrics::new(
-        MetricsRecorder::summary_only(model.time.metrics_from_s, model.warnings.clone())
-            .with_snubbers(&model),
-    );
-    let reader = metrics.clone();
-    // A transient's metrics over its event window (cut to the run's duration).
-    let mut transient = model.time.event_window_s.map(|(a, b)| {
-        let d = model.time.duration_s;
-        crate::metrics::TransientRecorder::new(&model, (a.min(d), b.min(d)), false)
-    });
-    let mut mcap = match &mcap_file {
-        Some(f) => {
-            // The Foxglove 3D channels draw what the Rerun view draws, at the same gain.
-            let mut drawn = geometry.clone();
-            drawn.display_gain = display_gain(&geometry);
-            Some(
-                McapRecorder::create_named(
-                    f.partial_path(),
-                    f.target(),
-                    McapOptions {
-                        node_displacements: args.nodes,
-                    },
-                )?
-                .with_geometry(drawn),
-            )
-        }
-        None => None,
-    };
-    let mut csv = csv_file
-        .as_ref()
-        .map(|f| CsvRecorder::create_named(f.partial_path(), f.target()))
-        .transpose()?;
-    #[cfg(feature = "parquet")]
-    let mut parquet = parquet_file
-        .as_ref()
-        .map(|f| ParquetRecorder::create_named(f.partial_path(), f.target()))
-        .transpose()?;
-    #[cfg(not(feature = "parquet"))]
-    if parquet_file.is_some() {
-        return Err(Error::argument(
-            "--parquet",
-            "Parquet output needs the `parquet` feature (build with default features)",
-        ));
-    }
-    let mut wav = match (&wav_file, wav_mount) {
-        (Some(f), Some(i)) => Some(WavRecorder::create_named(
-            f.partial_path(),
-            f.target(),
-            i,
-            &model.mounts[i].name,
-        )),
-        _ => None,
-    };
-
-    let show = !args.quiet && !args.json && std::io::stderr().is_terminal();
-    let bar = if show {
-        let bar = ProgressBar::new((model.time.duration_s * 1000.0) as u64);
-        bar.set_style(
-            ProgressStyle::with_template("{bar:40} {msg} simulated, {per_sec} ms/s, ETA {eta}")
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        Some(bar)
-    } else {
-        None
-    };
-    let progress = |t: f64| {
-        if let Some(b) = &bar {
-            b.set_position((t * 1000.0) as u64);
-            b.set_message(format!("{t:.3} s"));
-        }
-    };
-    let options = RunOptions {
-        interrupt: Some(signals::interrupt_flag()),
-        progress: Some(&progress),
+    let recordings = Recordings {
+        mcap: target(&files.mcap),
+        rerun: match rerun_target {
+            Some(RerunTarget::Spawn) => Some(RerunSink::Spawn),
+            Some(RerunTarget::Connect(addr)) => Some(RerunSink::Connect(addr)),
+            Some(RerunTarget::Save(_)) => target(&files.rrd).map(RerunSink::Save),
+            None => None,
+        },
+        csv: target(&files.csv),
+        parquet: target(&files.parquet),
+        wav: target(&files.wav).zip(wav_mount),
+        time_histories: files.uff.is_some(),
         node_displacements: args.nodes,
-        scene_path: args.scene.display().to_string(),
-        scene_text: text,
+        display_gain: args.display_gain,
     };
-    let mut summary_error = None;
-    let result = {
+    let run = Run::new(&scene, &args.scene, &recordings)?;
+    let (bar, progress) = progress::simulated_time(
+        progress::shown(args.quiet || args.json),
+        scene.model.time.duration_s,
+    );
+    let report = {
         // The first SIGINT or SIGTERM stops the run at the next sample, and the recorders
         // finish as for any other end (signals module).
         let _cooperative = signals::Cooperative::begin();
-        let mut recorders: Vec<&mut dyn Recorder> = vec![&mut metrics];
-        if let Some(m) = mcap.as_mut() {
-            recorders.push(m);
-        }
-        if let Some(c) = csv.as_mut() {
-            recorders.push(c);
-        }
-        #[cfg(feature = "parquet")]
-        if let Some(p) = parquet.as_mut() {
-            recorders.push(p);
-        }
-        if let Some(w) = wav.as_mut() {
-            recorders.push(w);
-        }
-        if let Some(h) = histories.as_mut() {
-            recorders.push(h);
-        }
-        if let Some(t) = transient.as_mut() {
-            recorders.push(t);
-        }
-        #[cfg(feature = "rerun")]
-        if let Some(r) = rerun.as_mut() {
-            recorders.push(r);
-        }
-        sim::run_from(&model, &equilibrium, &mut recorders, &options, &mut || {
-            serde_json::to_value(reader.summary()).unwrap_or_else(|e| {
-                // Kept for the report below; the recordings then carry no summary.
-                summary_error = Some(e.to_string());
-                serde_json::Value::Null
-            })
+        run.simulate(Watch {
+            interrupt: Some(signals::interrupt_flag()),
+            progress: Some(&progress),
         })
     };
-    if let Some(b) = &bar {
-        b.finish_and_clear();
-    }
-    if let Some(e) = summary_error {
-        return Err(Error::Write {
-            path: "<summary>".into(),
-            reason: e,
-        });
-    }
-    // A recording is kept when it was written whole, also when the run failed or was
-    // interrupted (it then says so inside); one that was not is removed, and an existing
-    // target stays as it was.
-    let ended = match &result {
-        Ok(_) => String::new(),
-        Err(Error::Interrupted { time_s }) => {
-            format!(" (interrupted at t = {time_s:.6} s; the recording says so)")
-        }
-        Err(e) => format!(" (the run stopped: {e}; the recording says so)"),
-    };
-    let mut write_errors: Vec<Error> = Vec::new();
-    #[cfg(feature = "rerun")]
-    if let Some(r) = &rerun {
-        for w in r.warnings() {
-            eprintln!("warning: {w}");
-        }
-    }
-    #[cfg(feature = "rerun")]
-    let rrd_complete = rerun.as_ref().is_some_and(|r| r.is_complete());
-    #[cfg(not(feature = "rerun"))]
-    let rrd_complete = false;
-    let mcap_complete = mcap.as_ref().is_some_and(|m| m.is_complete());
-    let csv_complete = csv.as_ref().is_some_and(|c| c.is_complete());
-    #[cfg(feature = "parquet")]
-    let parquet_complete = parquet.as_ref().is_some_and(|p| p.is_complete());
-    #[cfg(not(feature = "parquet"))]
-    let parquet_complete = false;
-    let wav_complete = wav.as_ref().is_some_and(|w| w.is_complete());
-    if let Some(g) = wav.as_ref().and_then(|w| w.gain()) {
-        if !args.json {
-            eprintln!(
-                "wav: {} frames at {} Hz, full scale {:.6e} m/s^2",
-                g.frames, g.rate_hz, g.full_scale_m_s2
-            );
-        }
-    }
-    drop(mcap);
-    drop(csv);
-    #[cfg(feature = "parquet")]
-    drop(parquet);
-    drop(wav);
-    #[cfg(feature = "rerun")]
-    drop(rerun);
-    for (file, complete) in [
-        (rrd_file, rrd_complete),
-        (mcap_file, mcap_complete),
-        (csv_file, csv_complete),
-        (parquet_file, parquet_complete),
-        (wav_file, wav_complete),
-    ] {
-        let Some(file) = file else { continue };
-        if complete {
-            match file.commit() {
-                Ok(path) => {
-                    if !args.json {
-                        eprintln!("wrote {}{ended}", path.display());
-                    }
-                }
-                Err(e) => write_errors.push(e),
-            }
-        } else {
-            let kept = if file.target().exists() {
-                "the existing file is unchanged"
-            } else {
-                "no file was left"
-            };
-            eprintln!(
-                "{}: not written whole, so not kept; {kept}",
-                file.target().display()
-            );
-            if result.is_ok() {
-                write_errors.push(file.error("the recording could not be completed"));
-            }
-        }
-    }
-    // The time histories are written only for a run that completed: an interrupted or
-    // failed run leaves no UFF file (an existing one stays as it was).
-    if let (Some(file), Some(h)) = (uff_file, &histories) {
-        if result.is_ok() {
-            let datasets =
-                crate::export::run_time_histories(&args.scene.display().to_string(), &model, h);
-            let written = crate::export::uff::uff58_text(&datasets)
-                .map_err(|e| file.error(e))
-                .and_then(|text| file.write_all(text.as_bytes()))
-                .and_then(|()| file.commit());
-            match written {
-                Ok(path) => {
-                    if !args.json {
-                        eprintln!("wrote {}", path.display());
-                    }
-                }
-                Err(e) => write_errors.push(e),
-            }
-        } else {
-            eprintln!(
-                "{}: the run did not complete, so no time histories were written",
-                file.target().display()
-            );
-        }
-    }
-    // The run's own error first: when a write failed, it is that write's error.
-    result?;
-    if let Some(e) = write_errors.into_iter().next() {
-        return Err(e);
-    }
-    let mut summary = metrics.summary();
-    summary.transient = transient.as_ref().map(|t| t.summary());
+    bar.finish_and_clear();
+    let report = report?;
+    let summary = files.keep(args, &scene, report)?;
     if args.json {
         print_json(&summary)?;
     } else {
@@ -583,41 +279,120 @@ pub fn run(args: &RunArgs) -> Result<RunSummary> {
     Ok(summary)
 }
 
-/// Where `--rerun` sends the recording.
-#[derive(Debug, Clone, PartialEq)]
-pub enum RerunTarget {
-    /// Spawn a viewer.
-    Spawn,
-    /// Connect to a running viewer (default address if None).
-    Connect(Option<String>),
-    /// Save to an .rrd file.
-    Save(PathBuf),
+/// The output files of a run, prepared before any work.
+struct Files {
+    rrd: Option<OutputFile>,
+    mcap: Option<OutputFile>,
+    csv: Option<OutputFile>,
+    parquet: Option<OutputFile>,
+    wav: Option<OutputFile>,
+    uff: Option<OutputFile>,
 }
 
-impl RerunTarget {
-    /// Parses `spawn`, `connect`, `connect=ADDR` or `save=FILE`.
-    pub fn parse(s: &str) -> Result<Self> {
-        match s {
-            "spawn" => Ok(RerunTarget::Spawn),
-            "connect" => Ok(RerunTarget::Connect(None)),
-            _ => {
-                if let Some(addr) = s.strip_prefix("connect=") {
-                    if addr.is_empty() {
-                        return Err(Error::argument("--rerun", "connect= needs an address"));
+impl Files {
+    /// Prepares each output file (each checked before any work).
+    fn prepare(args: &RunArgs, rrd_path: Option<&Path>) -> Result<Files> {
+        let prepare = |p: Option<&Path>| -> Result<Option<OutputFile>> {
+            p.map(|p| OutputFile::prepare(p, args.force)).transpose()
+        };
+        Ok(Files {
+            mcap: prepare(args.mcap.as_deref())?,
+            rrd: prepare(rrd_path)?,
+            csv: prepare(args.csv.as_deref())?,
+            parquet: prepare(args.parquet.as_deref())?,
+            wav: prepare(args.wav.as_deref())?,
+            uff: prepare(args.uff.as_deref())?,
+        })
+    }
+
+    /// Keeps each recording of `report` that was written whole (moving it into place,
+    /// `wrote PATH`), also when the run failed or was interrupted (it then says so inside);
+    /// one that was not is removed, and an existing target stays as it was. The time
+    /// histories are written only for a run that completed. The run's own error comes first;
+    /// then the first write that failed.
+    fn keep(self, args: &RunArgs, scene: &CheckedScene, report: RunReport) -> Result<RunSummary> {
+        let ended = match &report.outcome {
+            Ok(_) => String::new(),
+            Err(Error::Interrupted { time_s }) => {
+                format!(" (interrupted at t = {time_s:.6} s; the recording says so)")
+            }
+            Err(e) => format!(" (the run stopped: {e}; the recording says so)"),
+        };
+        for w in &report.rerun_warnings {
+            eprintln!("warning: {w}");
+        }
+        if let Some(g) = &report.wav_gain {
+            if !args.json {
+                eprintln!(
+                    "wav: {} frames at {} Hz, full scale {:.6e} m/s^2",
+                    g.frames, g.rate_hz, g.full_scale_m_s2
+                );
+            }
+        }
+        let mut write_errors: Vec<Error> = Vec::new();
+        let done = report.completed;
+        for (file, complete) in [
+            (self.rrd, done.rerun),
+            (self.mcap, done.mcap),
+            (self.csv, done.csv),
+            (self.parquet, done.parquet),
+            (self.wav, done.wav),
+        ] {
+            let Some(file) = file else { continue };
+            if complete {
+                match file.commit() {
+                    Ok(path) => {
+                        if !args.json {
+                            eprintln!("wrote {}{ended}", path.display());
+                        }
                     }
-                    Ok(RerunTarget::Connect(Some(addr.to_string())))
-                } else if let Some(file) = s.strip_prefix("save=") {
-                    if file.is_empty() {
-                        return Err(Error::argument("--rerun", "save= needs a file name"));
-                    }
-                    Ok(RerunTarget::Save(PathBuf::from(file)))
+                    Err(e) => write_errors.push(e),
+                }
+            } else {
+                let kept = if file.target().exists() {
+                    "the existing file is unchanged"
                 } else {
-                    Err(Error::argument(
-                        "--rerun",
-                        format!("expected spawn, connect[=ADDR] or save=FILE.rrd (got \"{s}\")"),
-                    ))
+                    "no file was left"
+                };
+                eprintln!(
+                    "{}: not written whole, so not kept; {kept}",
+                    file.target().display()
+                );
+                if report.outcome.is_ok() {
+                    write_errors.push(file.error("the recording could not be completed"));
                 }
             }
+        }
+        if let (Some(file), Some(h)) = (self.uff, &report.time_histories) {
+            if report.outcome.is_ok() {
+                let datasets = crate::export::run_time_histories(
+                    &args.scene.display().to_string(),
+                    &scene.model,
+                    h,
+                );
+                let written = crate::export::uff::uff58_text(&datasets)
+                    .map_err(|e| file.error(e))
+                    .and_then(|text| file.write_all(text.as_bytes()))
+                    .and_then(|()| file.commit());
+                match written {
+                    Ok(path) => {
+                        if !args.json {
+                            eprintln!("wrote {}", path.display());
+                        }
+                    }
+                    Err(e) => write_errors.push(e),
+                }
+            } else {
+                eprintln!(
+                    "{}: the run did not complete, so no time histories were written",
+                    file.target().display()
+                );
+            }
+        }
+        let summary = report.outcome?;
+        match write_errors.into_iter().next() {
+            Some(e) => Err(e),
+            None => Ok(summary),
         }
     }
 }

@@ -6,13 +6,15 @@
 //!   receiver (insertion loss overall, per order, per octave band and per rpm band;
 //!   `compare`);
 //! - [`check`]: a scene's metrics against a stored baseline (`check`);
-//! - [`orders`]: a run's order cuts beside the steady solve's (`orders`).
+//! - [`orders`]: a run's order cuts beside the steady solve's (`orders`);
+//! - [`Run`]: a scene run in the time domain with its recordings (`run`).
 
 mod baseline;
 mod compare;
 mod frf;
 mod modes;
 pub mod orders;
+pub mod run;
 mod steady;
 
 pub use baseline::{
@@ -31,6 +33,7 @@ pub use modes::{
     closed_in_operating_range, scene_torque_axis, EnergyReport, GroupReport, ModeReport,
     ModesReport, TraReport,
 };
+pub use run::{Recordings, Run, RunCost, RunReport};
 pub use steady::{
     MountPhasor, MountRms, OrderRms, RpmRange, RpmRangeError, SteadySpeed, SteadySweep,
     MAX_RANGE_SPEEDS,
