@@ -11,6 +11,8 @@
 
 use std::path::Path;
 
+mod common;
+
 use mountsim::metrics::{transient::RunningMeanSquares, TransientRecorder};
 use mountsim::record::{Recorder, RunInfo, RunOutcome, Sample};
 use mountsim::sim::{self, RunOptions};
@@ -467,4 +469,100 @@ fn firing_fuel_cut_and_load_step_act_when_stated() {
     // The static balance carries the part-load mean torque of t = 0.
     let moment = tip.model.static_engine_torque_n_m();
     assert!((moment.x + 0.15 * 165.0).abs() < 1e-9, "{moment}");
+}
+
+/// `compare` on the key-off (the shipped comparison, with the test window): the order and
+/// rpm-band figures, meaningless once the crank has stopped (every order at 0 Hz gave
+/// -3.02 dB), are left out with the reason stated, in the JSON and the tables; the transient
+/// insertion losses equal `20 log10(reference / periodic)` of each scene's transient metrics
+/// from a run of its own through the library (the reference against itself 0 dB exactly).
+#[test]
+fn compare_scores_a_key_off_by_its_transient_metrics() {
+    let file = "scenes/transients/compare-key-off.json";
+    let out = common::mountsim(&["compare", file, "--test-duration", "--json"]);
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    let scenes = v["scenes"].as_array().expect("scenes");
+    assert_eq!(scenes.len(), 2);
+    let own = |stem: &str| {
+        let scene = mountsim::load(Path::new(&format!("scenes/transients/{stem}.json")))
+            .expect("shipped scene")
+            .with_test_window(true);
+        let d = scene.model.time.duration_s;
+        let (a, b) = scene.model.time.event_window_s.expect("an event window");
+        let mut t = TransientRecorder::new(&scene.model, (a.min(d), b.min(d)), false);
+        run(&scene, &mut [&mut t]);
+        t.summary()
+    };
+    let (plain, periodic) = (
+        own("standard-plain-key-off"),
+        own("standard-periodic-key-off"),
+    );
+    for s in scenes {
+        for field in [
+            "orders",
+            "rpm_bands",
+            "order_insertion_loss_db",
+            "rpm_band_insertion_loss_db",
+            "rpm_band_order_insertion_loss_db",
+        ] {
+            assert_eq!(
+                s[field].as_array().map(Vec::len),
+                Some(0),
+                "{field}: {}",
+                s[field]
+            );
+        }
+        let why = s["left_out"].as_str().expect("the reason");
+        assert!(why.contains("orders and rpm bands left out"), "{why}");
+    }
+    let score = |i: usize, key: &str| scenes[i]["transient_score"][key].as_f64().expect(key);
+    for key in [
+        "peak_insertion_loss_db",
+        "rms_insertion_loss_db",
+        "fast_insertion_loss_db",
+        "mtvv_insertion_loss_db",
+    ] {
+        assert_eq!(score(0, key), 0.0, "{key}");
+    }
+    assert_eq!(score(0, "roll_change_ratio"), 1.0);
+    let il = |r: f64, x: f64| 20.0 * (r / x).log10();
+    let (r, x) = (&plain.all_mounts, &periodic.all_mounts);
+    let expected = [
+        (
+            "peak_insertion_loss_db",
+            il(r.transmitted_peak_m_s2, x.transmitted_peak_m_s2),
+        ),
+        (
+            "rms_insertion_loss_db",
+            il(r.transmitted_rms_m_s2, x.transmitted_rms_m_s2),
+        ),
+        (
+            "fast_insertion_loss_db",
+            il(r.max_fast_rms_m_s2, x.max_fast_rms_m_s2),
+        ),
+        ("mtvv_insertion_loss_db", il(r.mtvv_m_s2, x.mtvv_m_s2)),
+        (
+            "roll_change_ratio",
+            periodic.engine_roll.peak_change_rad / plain.engine_roll.peak_change_rad,
+        ),
+    ];
+    for (key, want) in expected {
+        let got = score(1, key);
+        eprintln!("key-off, periodic against plain: {key} {got:.4}");
+        assert!(
+            (got - want).abs() <= 1e-12 * want.abs().max(1.0),
+            "{key}: {got} vs {want}"
+        );
+    }
+    // The tables say the same.
+    let out = common::mountsim(&["compare", file, "--test-duration"]);
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("orders and rpm bands left out"), "{text}");
+    assert!(
+        !text.contains("order 2 IL") && !text.contains("rpm bands, all orders"),
+        "{text}"
+    );
+    assert!(text.contains("transient over the event window"), "{text}");
 }

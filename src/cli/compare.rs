@@ -250,6 +250,9 @@ fn print_tables(reference: &Path, scored: &[ScoredScene]) -> Result<()> {
         }
         outln!("{row}");
     }
+    if let Some(why) = scored.iter().find_map(|s| s.left_out.as_ref()) {
+        outln!("{why}");
+    }
     if scored.iter().any(|s| !s.analysis.rpm_bands.is_empty()) {
         let bands: Vec<(f64, f64)> = scored[0]
             .analysis

@@ -269,7 +269,14 @@ pub struct ScoredScene {
     /// The transient against the reference's (both transients).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub transient_score: Option<TransientScore>,
+    /// What was left out of the analysis and the scores, and why (transients: the order and
+    /// rpm-band figures).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub left_out: Option<String>,
 }
+
+/// Why a transient's order and rpm-band figures are left out of a comparison.
+pub const TRANSIENT_LEFT_OUT: &str = "orders and rpm bands left out: they describe a stationary response (the steady metric window, or a slow run-up's rpm bands), and an event is not one: the speed runs up from rest or down to it (after a key-off's stop every order sits at 0 Hz and its 'RMS' is the static offset) or the load steps inside the window; the event is scored by the transient metrics over its event window (transient_score, docs/physics.md section 13)";
 
 /// What a comparison gives: every scene scored against the reference (itself first).
 #[derive(Debug, Clone, Serialize)]
@@ -405,23 +412,44 @@ impl Comparison {
 }
 
 /// Scores `a` against `reference`: the insertion loss overall, per order, per octave band,
-/// and per rpm band (overall and per order) where both have the band.
-pub fn score(reference: &SceneAnalysis, a: SceneAnalysis) -> ScoredScene {
+/// and per rpm band (overall and per order) where both have the band. When either is a
+/// transient (it declares an event window), its orders and rpm bands and their insertion
+/// losses are left out ([`TRANSIENT_LEFT_OUT`] says why) and the transient is scored by its
+/// own metrics.
+pub fn score(reference: &SceneAnalysis, mut a: SceneAnalysis) -> ScoredScene {
     let r = reference;
     let il = insertion_loss_db(
         r.summary.transmitted_rms_m_s2,
         a.summary.transmitted_rms_m_s2,
     );
-    let order_il = a
-        .orders
-        .iter()
-        .zip(&r.orders)
-        .map(|(x, y)| insertion_loss_db(y.rms_m_s2, x.rms_m_s2))
-        .collect();
     let octave_il = a
         .octave_bands
         .iter()
         .zip(&r.octave_bands)
+        .map(|(x, y)| insertion_loss_db(y.rms_m_s2, x.rms_m_s2))
+        .collect();
+    let transient_score = match (&r.transient, &a.transient) {
+        (Some(rt), Some(at)) => Some(score_transient(rt, at)),
+        _ => None,
+    };
+    if a.transient.is_some() || r.transient.is_some() {
+        a.orders.clear();
+        a.rpm_bands.clear();
+        return ScoredScene {
+            analysis: a,
+            insertion_loss_db: il,
+            order_insertion_loss_db: Vec::new(),
+            octave_insertion_loss_db: octave_il,
+            rpm_band_insertion_loss_db: Vec::new(),
+            rpm_band_order_insertion_loss_db: Vec::new(),
+            transient_score,
+            left_out: Some(TRANSIENT_LEFT_OUT.to_string()),
+        };
+    }
+    let order_il = a
+        .orders
+        .iter()
+        .zip(&r.orders)
         .map(|(x, y)| insertion_loss_db(y.rms_m_s2, x.rms_m_s2))
         .collect();
     let band_pairs: Vec<_> = a
@@ -448,17 +476,14 @@ pub fn score(reference: &SceneAnalysis, a: SceneAnalysis) -> ScoredScene {
                 .collect()
         })
         .collect();
-    let transient_score = match (&r.transient, &a.transient) {
-        (Some(rt), Some(at)) => Some(score_transient(rt, at)),
-        _ => None,
-    };
     ScoredScene {
-        transient_score,
         analysis: a,
         insertion_loss_db: il,
         order_insertion_loss_db: order_il,
         octave_insertion_loss_db: octave_il,
         rpm_band_insertion_loss_db: band_il,
         rpm_band_order_insertion_loss_db: band_order_il,
+        transient_score,
+        left_out: None,
     }
 }

@@ -24,7 +24,7 @@ pub use baseline::{
 pub use compare::{
     analyse, insertion_loss_db, run_model, run_scene, score, score_transient, Comparison,
     ComparisonEntry, ComparisonFile, ComparisonReport, OrderResult, SceneAnalysis, SceneRun,
-    ScoredScene, TransientScore, RPM_BAND_WIDTH,
+    ScoredScene, TransientScore, RPM_BAND_WIDTH, TRANSIENT_LEFT_OUT,
 };
 pub use frf::{
     CurvePoints, FrfCurve, FrfPoint, FrfQuantity, FrfReport, FrfSettings, StiffnessPoint,
