@@ -455,6 +455,7 @@ fn an_eio_writer_under_the_mcap_recorder_is_reported_once_and_never_complete() {
         let mounts = [MountSample {
             transmitted_acceleration_m_s2: 1.0,
             bottom_force_n: 2.0,
+            snubber_force_n: None,
         }];
         for i in 0..10_000 {
             if error.is_some() {

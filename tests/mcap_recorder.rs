@@ -88,6 +88,7 @@ fn record(path: &Path, options: McapOptions, receiver: bool, samples: usize, out
             .map(|k| MountSample {
                 transmitted_acceleration_m_s2: transmitted(k, t),
                 bottom_force_n: bottom_force(k, t),
+                snubber_force_n: None,
             })
             .collect();
         let rotor_forces: Vec<[f64; 3]> = (0..ROTORS.len()).map(|r| rotor_force(r, t)).collect();

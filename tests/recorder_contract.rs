@@ -90,6 +90,7 @@ fn feed(recorder: &mut dyn Recorder, count: usize) {
             .map(|k| MountSample {
                 transmitted_acceleration_m_s2: transmitted(k, t),
                 bottom_force_n: 1000.0 + 10.0 * transmitted(k, t),
+                snubber_force_n: None,
             })
             .collect();
         let nodes: Vec<Vec<f64>> = (0..MOUNTS.len()).map(|_| vec![0.0; 5]).collect();

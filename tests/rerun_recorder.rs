@@ -121,6 +121,7 @@ fn feed(recorder: &mut RerunRecorder, samples: usize) {
             .map(|k| MountSample {
                 transmitted_acceleration_m_s2: 3.7 * (TAU * 123.4 * t + k as f64).sin(),
                 bottom_force_n: 1000.0,
+                snubber_force_n: None,
             })
             .collect();
         let rotor_forces: Vec<[f64; 3]> = (0..ROTORS.len())

@@ -32,7 +32,8 @@ fi
   --expect-topic /snubbers/contacts
 if [ -f target/test-recordings/snubbers.rrd ]; then
   "$venv/bin/python" tests/python/check_rrd.py target/test-recordings/snubbers.rrd \
-    --expect-entity mounts/front_left/transmitted --expect-entity mounts/front_left/contacts
+    --expect-entity mounts/front_left/transmitted --expect-entity mounts/front_left/contacts \
+    --expect-series mounts/front_left/snubber_force --expect-series mounts/rear_right/snubber_force
 fi
 
 # The Foxglove 3D channels (/tf, /scene) of real runs, validated against Foxglove's own JSON

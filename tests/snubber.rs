@@ -54,6 +54,8 @@ struct Drop {
     dissipated_j: f64,
     /// Kinetic plus potential energy at the end, J.
     end_energy_j: f64,
+    /// Each mount's largest stop force in its samples (`MountSample::snubber_force_n`), N.
+    peak_sample_force_n: Vec<f64>,
 }
 
 /// Drops the block at `speed_m_s` (downwards, towards the stops) and steps until every stop
@@ -69,6 +71,7 @@ fn drop_block(model: &Model, speed_m_s: f64) -> Drop {
     let mut released_at = None;
     let dt = model.time.dt_s;
     let mut end_energy_j = 0.0;
+    let mut peak_sample_force_n = vec![0.0f64; model.mounts.len()];
     for _ in 0..20_000 {
         let potential = sim.potential_energy_j();
         let before = sim.velocities();
@@ -82,6 +85,12 @@ fn drop_block(model: &Model, speed_m_s: f64) -> Drop {
         worst_residual_j = worst_residual_j.max((energy + dissipated - start).abs());
         end_energy_j = energy;
         events.extend_from_slice(&sim.last_outputs().contacts);
+        for (peak, m) in peak_sample_force_n
+            .iter_mut()
+            .zip(&sim.last_outputs().mounts)
+        {
+            *peak = peak.max(m.snubber_force_n.expect("every mount has a snubber"));
+        }
         let releases = events
             .iter()
             .filter(|e| e.phase == ContactPhase::Release)
@@ -101,6 +110,7 @@ fn drop_block(model: &Model, speed_m_s: f64) -> Drop {
         start_energy_j: start_energy_j.unwrap_or(0.0),
         dissipated_j: sim.snubbers().iter().map(|s| s.dissipated_j()).sum(),
         end_energy_j,
+        peak_sample_force_n,
     }
 }
 
@@ -152,6 +162,8 @@ fn elastic_drop_stays_in_contact_for_half_a_period() {
             (f / peak - 1.0).abs() < 0.01,
             "peak force {f} N against {peak} N"
         );
+        // The samples carry the same force the contact's peak was taken from.
+        assert_eq!(d.peak_sample_force_n[engage.mount], f);
     }
     let residual = d.worst_residual_j / d.start_energy_j;
     println!(
@@ -401,4 +413,65 @@ fn tempdir() -> PathBuf {
     let dir = std::env::temp_dir().join(format!("mountsim-snubber-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
     dir
+}
+
+/// The stop check of `steady` and `modes` with a mean torque given against time: the drop
+/// scene (no gravity, a fixed receiver) with stops 1 mm away on both sides and a roll torque
+/// about x that is zero at `t = 0`, rises to `T` at 0.3 s and falls to `-T` at 0.6 s. At
+/// `t = 0` nothing acts, so taking the table there (as the check once did) warned of nothing;
+/// over the table, each mount reaches `T / (4 k b)` towards one stop and as far towards the
+/// other: the roll `T / (4 k b^2)` on four mounts of axial stiffness `k` (the chain's springs
+/// in series) at `b = 0.15 m` from the roll axis (the lateral springs carry nothing: the
+/// engine slides sideways with the roll).
+#[test]
+fn the_stop_check_takes_the_worst_mean_torque_over_a_time_table() {
+    let dir = tempdir();
+    let text = std::fs::read_to_string(drop_scene_path()).expect("drop scene");
+    let mut scene: serde_json::Value = serde_json::from_str(&text).expect("JSON");
+    let torque_n_m = 0.5;
+    scene["torques"] = serde_json::json!([{
+        "name": "a drive torque against time",
+        "axis": [1, 0, 0],
+        "mean": { "time_table": [[0.0, 0.0], [0.3, torque_n_m], [0.6, -torque_n_m]] }
+    }]);
+    scene["time"]["duration_s"] = serde_json::json!(1.0);
+    for m in scene["mounts"].as_array_mut().expect("mounts") {
+        m["snubber"]["rebound_gap_m"] = serde_json::json!(1e-3);
+    }
+    let path = common::write(&dir, "time-table.json", &scene.to_string());
+    let checked = mountsim::load(&path).expect("a valid scene");
+    let (model, linear) = (&checked.model, &checked.linear);
+    let k_n_m = 1.0
+        / model.mounts[0]
+            .chain
+            .springs()
+            .iter()
+            .map(|s| 1.0 / s.stiffness_n_m)
+            .sum::<f64>();
+    let reach_m = torque_n_m / (4.0 * k_n_m * 0.15);
+    assert!(reach_m > 1e-3, "the test needs a reach beyond the gap");
+    let points = vec![linear.steady(model, 0.0)];
+    let at_zero = mountsim::linear::clearance::static_deflections_m(model, linear, 0.0, 0.0);
+    assert!(at_zero.iter().all(|&c| c == 0.0), "{at_zero:?}");
+    let closed = mountsim::linear::clearance::closed_stops(model, linear, &points);
+    assert_eq!(closed.len(), 8, "{closed:#?}");
+    for c in &closed {
+        let rel = c.reach_m / reach_m - 1.0;
+        println!(
+            "{} {}: reach {:.6e} m, closed form {reach_m:.6e} m ({rel:+.2e})",
+            c.mount,
+            c.side.name(),
+            c.reach_m
+        );
+        assert!(rel.abs() < 1e-9, "{c:?}");
+        assert_eq!(c.static_deflection_m.abs(), c.reach_m);
+    }
+    // Through the binary: the warning names the field.
+    let out = common::mountsim(&["steady", path.to_str().expect("utf-8"), "--rpm", "0"]);
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let err = common::stderr(&out);
+    assert!(
+        err.contains("snubber.rebound_gap_m") && err.contains("snubber.compression_gap_m"),
+        "{err}"
+    );
 }

@@ -10,11 +10,19 @@
 //! the amplitudes bounds the peak of any sum of harmonics, so a scene this check passes
 //! never closes a stop in its linear steady state; one it flags may, at some phase of the
 //! orders.
+//!
+//! A mean torque given against time (`mean.time_table`) has no single value at a speed: the
+//! check takes the worst case over the table. `c_s` is linear in the mean moment, and the
+//! moment is piecewise linear in time between the table's rows, so its extremes over the run
+//! are at the rows (and at `t = 0` and the run's end): `c_s` is evaluated at each of those
+//! instants, and the largest is taken towards the compression stop, the least towards the
+//! rebound stop. Each entry's factor (its active interval and load step) is taken at
+//! `t = 0`, as the steady solve takes it.
 
 use nalgebra::DVector;
 
 use crate::linear::{LinearModel, SteadyPoint};
-use crate::model::Model;
+use crate::model::{MeanTorque, Model};
 use crate::mount::ContactSide;
 
 /// A stop the linear steady state would close.
@@ -33,7 +41,8 @@ pub struct ClosedStop {
     pub reach_m: f64,
     /// The stop's gap, m.
     pub gap_m: f64,
-    /// The static deflection `c_s` at the speed of the farthest reach, m.
+    /// The static deflection `c_s` at the speed of the farthest reach, m (with a mean torque
+    /// against time, the worst over the run towards this stop).
     pub static_deflection_m: f64,
 }
 
@@ -54,16 +63,34 @@ impl ClosedStop {
     }
 }
 
+/// The instants at which [`static_deflection_range_m`] evaluates the mean torques: `t = 0`,
+/// the run's end, and every row of a mean torque given against time inside the run.
+fn mean_torque_instants_s(model: &Model) -> Vec<f64> {
+    let end = model.time.duration_s;
+    let mut instants = vec![0.0, end];
+    for q in &model.torques {
+        if let Some(MeanTorque::AgainstTime(table)) = &q.mean {
+            instants.extend(table.keys().iter().copied().filter(|&t| t > 0.0 && t < end));
+        }
+    }
+    instants.sort_by(f64::total_cmp);
+    instants.dedup();
+    instants
+}
+
 /// Each mount's static deflection from the balance at `rpm`, m: the compression under the
-/// change of the mean crank torques' reaction from the start of the run (time 0, the speed
-/// there) to `rpm`, by the linear stiffness about the balance. Zero without a mean torque
-/// that changes with speed.
-pub fn static_deflections_m(model: &Model, linear: &LinearModel, rpm: f64) -> Vec<f64> {
+/// change of the mean crank torques' reaction from the balance (time 0, the speed there) to
+/// the mean at `rpm` and time `t_s`, by the linear stiffness about the balance, with each
+/// entry's factor at `t = 0`. Zero without a mean torque that changes.
+pub fn static_deflections_m(model: &Model, linear: &LinearModel, rpm: f64, t_s: f64) -> Vec<f64> {
     let zero = vec![0.0; model.mounts.len()];
     let now: nalgebra::Vector3<f64> = model
         .torques
         .iter()
-        .map(|q| q.mean_block_moment_n_m(0.0, rpm))
+        .map(|q| {
+            -q.axis.into_inner()
+                * (q.factor_at(0.0) * q.mean.as_ref().map_or(0.0, |m| m.at(t_s, rpm)))
+        })
         .sum();
     let mut moment = now - model.static_engine_torque_n_m();
     if moment.norm() == 0.0 {
@@ -92,6 +119,23 @@ pub fn static_deflections_m(model: &Model, linear: &LinearModel, rpm: f64) -> Ve
         .collect()
 }
 
+/// Each mount's least and largest static deflection at `rpm` over the run, `[min, max]`, m:
+/// [`static_deflections_m`] at the instants a mean torque against time can reach its
+/// extremes (the module documentation).
+pub fn static_deflection_range_m(model: &Model, linear: &LinearModel, rpm: f64) -> Vec<[f64; 2]> {
+    let mut range = vec![[f64::INFINITY, f64::NEG_INFINITY]; model.mounts.len()];
+    for t in mean_torque_instants_s(model) {
+        for (r, c) in range
+            .iter_mut()
+            .zip(static_deflections_m(model, linear, rpm, t))
+        {
+            r[0] = r[0].min(c);
+            r[1] = r[1].max(c);
+        }
+    }
+    range
+}
+
 /// The stops of `model` that its linear steady states `points` (of `linear`, about the
 /// static balance) would close, one entry per mount and side, over the speeds that close it.
 pub fn closed_stops(
@@ -104,18 +148,17 @@ pub fn closed_stops(
         return found;
     }
     for p in points {
-        let statics = static_deflections_m(model, linear, p.rpm);
+        let statics = static_deflection_range_m(model, linear, p.rpm);
         for (mi, m) in model.mounts.iter().enumerate() {
             let Some(snubber) = &m.snubber else { continue };
-            let c0 = statics[mi];
             let amplitude: f64 = p.orders.iter().map(|o| o.compression_m[mi].norm()).sum();
             for side in [ContactSide::Compression, ContactSide::Rebound] {
                 let Some(gap) = snubber.gap_m(side) else {
                     continue;
                 };
-                let reach = match side {
-                    ContactSide::Compression => c0 + amplitude,
-                    ContactSide::Rebound => -(c0 - amplitude),
+                let (c0, reach) = match side {
+                    ContactSide::Compression => (statics[mi][1], statics[mi][1] + amplitude),
+                    ContactSide::Rebound => (statics[mi][0], -(statics[mi][0] - amplitude)),
                 };
                 if reach <= gap {
                     continue;

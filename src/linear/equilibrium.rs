@@ -34,6 +34,14 @@ pub const NEWTON_MAX_ITERATIONS: usize = 50;
 /// above rounding (about 1e-15), far below anything a run could show.
 const ACCEPTED_RESIDUAL: f64 = 1e-9;
 
+/// The residual [`RestState::solve`] always accepts, relative to the spring force scale
+/// `sum_i k_i L_i` (each mount's stiffest chain spring times its length between the
+/// attachment points): positions of size `L` carry rounding of about 1e-16 `L`, which a
+/// spring turns into 1e-16 `k L`; this is 1e4 times that. It matters where the weight gives
+/// no scale: a scene without gravity, whose balance is the reference, is rounding away from
+/// a zero residual.
+const ROUNDING_RESIDUAL: f64 = 1e-12;
+
 /// A rigid body at rest: its centre of mass's displacement from the reference and its
 /// rotation about the centre of mass.
 #[derive(Debug, Clone, PartialEq)]
@@ -122,7 +130,8 @@ impl RestState {
     /// The static balance of the full nonlinear model, by Newton's method from the linear
     /// equilibrium of `reference` (the model assembled about its unloaded reference), and the
     /// linear model about it. Fails if the linear model has no equilibrium or Newton does not
-    /// reach a residual of 1e-9 of the weight.
+    /// reach a residual of 1e-9 of the weight (or, without a weight to compare with, within
+    /// 1e4 times the rounding of the springs' forces).
     pub fn solve(model: &Model, reference: &LinearModel) -> Result<(RestState, LinearModel)> {
         let q = reference.static_equilibrium()?;
         let mut rest = RestState::from_linear(model, reference, &q);
@@ -131,6 +140,23 @@ impl RestState {
             .map(|i| reference.gravity_load[i].abs())
             .sum::<f64>()
             .max(f64::MIN_POSITIVE);
+        let spring_scale_n: f64 = model
+            .mounts
+            .iter()
+            .map(|m| {
+                let k = m
+                    .chain
+                    .springs()
+                    .iter()
+                    .map(|s| s.stiffness_n_m)
+                    .fold(0.0, f64::max);
+                let length = (model.engine.world_point(&m.engine_point_m)
+                    - model.receiver_world_point(m))
+                .norm();
+                k * length
+            })
+            .sum();
+        let accepted_n = (ACCEPTED_RESIDUAL * weight_n).max(ROUNDING_RESIDUAL * spring_scale_n);
         let mut linear = LinearModel::about(model, &rest);
         let mut residual = rest.residual(model, &linear.dofs).amax();
         for _ in 0..NEWTON_MAX_ITERATIONS {
@@ -152,13 +178,13 @@ impl RestState {
             linear = LinearModel::about(model, &rest);
         }
         if !matches!(
-            residual.partial_cmp(&(ACCEPTED_RESIDUAL * weight_n)),
+            residual.partial_cmp(&accepted_n),
             Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal)
         ) {
             return Err(Error::Argument {
                 argument: "scene".into(),
                 reason: format!(
-                    "the static balance of the full model was not found: Newton's method stopped at a residual of {residual:.3e} N against the weight of {weight_n:.3e} N"
+                    "the static balance of the full model was not found: Newton's method stopped at a residual of {residual:.3e} N, above the {accepted_n:.3e} N accepted (1e-9 of the weight of {weight_n:.3e} N, or rounding)"
                 ),
             });
         }

@@ -427,10 +427,12 @@ mod tests {
                 MountSample {
                     transmitted_acceleration_m_s2: 0.3 * (w * t).sin() + 0.01 * (7.0 * w * t).cos(),
                     bottom_force_n: 2.0e6 + 1.5 * (w * t).cos(),
+                    snubber_force_n: None,
                 },
                 MountSample {
                     transmitted_acceleration_m_s2: -0.2 * (3.0 * w * t).sin(),
                     bottom_force_n: 900.0 - 0.25 * (2.0 * w * t).sin(),
+                    snubber_force_n: None,
                 },
             ];
             let engine = BodySample {

@@ -56,6 +56,11 @@ impl Table {
         self.y[i] + (self.y[i + 1] - self.y[i]) * s
     }
 
+    /// The table's keys `x`, increasing.
+    pub fn keys(&self) -> &[f64] {
+        &self.x
+    }
+
     /// The value at `x` of a real table.
     pub fn real_at(&self, x: f64) -> f64 {
         self.at(x).re

@@ -46,6 +46,10 @@ pub struct MountSample {
     pub transmitted_acceleration_m_s2: f64,
     /// Force in the mount's bottom spring (compression positive, static preload included), N.
     pub bottom_force_n: f64,
+    /// The snubber's contact force along the compression (positive resists compression, the
+    /// compression stop; negative the rebound stop; zero while open), N, held over the body
+    /// step that starts at this instant; `None` for a mount without a snubber.
+    pub snubber_force_n: Option<f64>,
 }
 
 /// One recorded instant.

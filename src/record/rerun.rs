@@ -29,6 +29,7 @@
 //! | `mounts/<mount>/transmitted`        | `Scalars`         | the mount's transmitted acceleration, m/s^2 |
 //! | `mounts/<mount>/bottom_force`       | `Scalars`         | the force in the mount's bottom spring, N |
 //! | `mounts/<mount>/contacts`           | `TextLog`         | each snubber contact event at its time: side, engage or release, penetration rate, and at release the peak force and duration |
+//! | `mounts/<mount>/snubber_force`      | `Scalars`         | the snubber's contact force along the compression (compression stop positive, rebound stop negative, zero while open), N; mounts with a snubber only |
 //! | `engine/acceleration/{x,y,z}`       | `Scalars`         | the engine's centre-of-mass acceleration, m/s^2 |
 //! | `receiver/acceleration/{x,y,z}`     | `Scalars`         | the receiver's, when it is a body, m/s^2 |
 //! | `crank/rpm`, `crank/angle_deg`      | `Scalars`         | the crank speed, rev/min, and angle, degrees in [0, 360) |
@@ -160,6 +161,11 @@ struct RunState {
     transmitted_paths: Vec<EntityPath>,
     /// `mounts/<mount>/bottom_force`, in the scene's order.
     force_paths: Vec<EntityPath>,
+    /// `mounts/<mount>/snubber_force`, in the scene's order.
+    snubber_paths: Vec<EntityPath>,
+    /// Whether each mount has a snubber, from the first sample (the run info does not say;
+    /// the samples do, and every later sample must say the same).
+    snubber_named: Vec<bool>,
     /// The rotor names.
     rotor_names: Vec<String>,
     /// The mount names.
@@ -188,6 +194,8 @@ struct SeriesBuffer {
     transmitted_m_s2: Vec<Vec<f64>>,
     /// One column per mount.
     bottom_force_n: Vec<Vec<f64>>,
+    /// One column per mount; empty for a mount without a snubber.
+    snubber_force_n: Vec<Vec<f64>>,
     /// x, y, z.
     engine_acceleration_m_s2: [Vec<f64>; 3],
     /// x, y, z; empty for a fixed receiver.
@@ -206,6 +214,7 @@ impl SeriesBuffer {
             bottom_force_n: (0..mount_count)
                 .map(|_| Vec::with_capacity(FLUSH_ROWS))
                 .collect(),
+            snubber_force_n: (0..mount_count).map(|_| Vec::new()).collect(),
             engine_acceleration_m_s2: std::array::from_fn(|_| Vec::with_capacity(FLUSH_ROWS)),
             receiver_acceleration_m_s2: std::array::from_fn(|_| Vec::new()),
             rpm: Vec::with_capacity(FLUSH_ROWS),
@@ -224,6 +233,11 @@ impl SeriesBuffer {
         }
         for (column, mount) in self.bottom_force_n.iter_mut().zip(sample.mounts) {
             column.push(mount.bottom_force_n);
+        }
+        for (column, mount) in self.snubber_force_n.iter_mut().zip(sample.mounts) {
+            if let Some(f) = mount.snubber_force_n {
+                column.push(f);
+            }
         }
         if let Some(receiver) = &sample.receiver {
             for (column, a) in self
@@ -254,6 +268,7 @@ impl SeriesBuffer {
         self.time_s.clear();
         self.transmitted_m_s2.iter_mut().for_each(Vec::clear);
         self.bottom_force_n.iter_mut().for_each(Vec::clear);
+        self.snubber_force_n.iter_mut().for_each(Vec::clear);
         self.engine_acceleration_m_s2
             .iter_mut()
             .for_each(Vec::clear);
@@ -441,6 +456,9 @@ impl RerunRecorder {
             send(path.clone(), column);
         }
         for (path, column) in run.force_paths.iter().zip(&series.bottom_force_n) {
+            send(path.clone(), column);
+        }
+        for (path, column) in run.snubber_paths.iter().zip(&series.snubber_force_n) {
             send(path.clone(), column);
         }
         for (axis, column) in ["x", "y", "z"].iter().zip(&series.engine_acceleration_m_s2) {
@@ -705,6 +723,21 @@ impl RerunRecorder {
                 },
             )));
         }
+        if run.sample_count > 0 {
+            let changed = sample
+                .mounts
+                .iter()
+                .zip(&run.snubber_named)
+                .position(|(m, &named)| m.snubber_force_n.is_some() != named);
+            if let Some(i) = changed {
+                return Err(self.error(format!(
+                    "sample at t = {} s: mount {} {} a snubber force, unlike the first sample",
+                    sample.time_s,
+                    run.mount_names[i],
+                    if run.snubber_named[i] { "lacks" } else { "has" }
+                )));
+            }
+        }
         let nodes = sample.node_displacements_m.len();
         if nodes != 0 && nodes != run.transmitted_paths.len() {
             return Err(self.error(format!(
@@ -727,6 +760,8 @@ impl Recorder for RerunRecorder {
         self.run = Some(RunState {
             transmitted_paths: transmitted_paths(info),
             force_paths: force_paths(info),
+            snubber_paths: mount_paths(info, "snubber_force"),
+            snubber_named: vec![false; info.mount_names.len()],
             rotor_names: info.rotor_names.clone(),
             mount_names: info.mount_names.clone(),
             nodes_origin_m: None,
@@ -865,6 +900,18 @@ impl RerunRecorder {
         }
         if run.nodes_origin_m.is_none() && !sample.node_displacements_m.is_empty() {
             run.nodes_origin_m = Some(sample.node_displacements_m.to_vec());
+        }
+        if run.sample_count == 0 {
+            for (i, mount) in sample.mounts.iter().enumerate() {
+                if mount.snubber_force_n.is_some() {
+                    run.snubber_named[i] = true;
+                    self.log_series_style(
+                        stream,
+                        run.snubber_paths[i].clone(),
+                        &format!("{} snubber force [N]", run.mount_names[i]),
+                    )?;
+                }
+            }
         }
         run.series.push(sample);
         let index = run.sample_count;

@@ -332,10 +332,10 @@ impl<'m> Simulation<'m> {
             let bottom = ((pr - bottom_ref).dot(&d), vr.dot(&d));
             let ends = self.chains[mi].advance(top, bottom, h, substeps);
             // The snubber acts between the attachment points, in parallel with the chain.
-            let stop_n = match snubbers.next_if(|s| s.mount() == mi) {
-                Some(s) => s.step(t, top.0 - bottom.0, top.1 - bottom.1, &mut contacts),
-                None => 0.0,
-            };
+            let stop = snubbers
+                .next_if(|s| s.mount() == mi)
+                .map(|s| s.step(t, top.0 - bottom.0, top.1 - bottom.1, &mut contacts));
+            let stop_n = stop.unwrap_or(0.0);
             add(
                 true,
                 -d * (ends.top_n + stop_n),
@@ -365,6 +365,7 @@ impl<'m> Simulation<'m> {
             mount_samples.push(MountSample {
                 transmitted_acceleration_m_s2: 0.0,
                 bottom_force_n: ends.bottom_n,
+                snubber_force_n: stop,
             });
             bottom_points.push(pr);
         }

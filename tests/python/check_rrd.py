@@ -2,14 +2,16 @@
 """Check a mountsim Rerun recording with the Python Rerun SDK (the reader other tools use).
 
     python check_rrd.py FILE.rrd [--expect-entity PATH ...] [--min-rows N]
-                                 [--expect-view CLASS=NAME ...]
+                                 [--expect-view CLASS=NAME ...] [--expect-series PATH ...]
 
 It checks that the file starts with the RRD magic ("RRF2") and holds exactly one recording
 of the application "mountsim", read through its footer (manifest) with
 `rerun.experimental.RrdReader(path).store()`, so a file whose writer was not finished fails;
 that every expected entity (such as mounts/front_left/transmitted; a leading "/" is optional) is
 there; that every `mounts/<mount>/transmitted` series, and there must be at least one, has at
-least N rows on the `sim_time` timeline; that no entity has the same component both static
+least N rows on the `sim_time` timeline; that every expected series (such as
+mounts/front_left/snubber_force) is there with a row at every sample, as many `sim_time` rows
+as the mounts' transmitted series; that no entity has the same component both static
 and temporal (static data would hide the temporal data); and that the file carries one
 blueprint whose views include every expected `CLASS=NAME` (such as `3D=engine on its
 mounts` or `TimeSeries=transmitted acceleration [m/s^2]`). If the `rerun` CLI is available
@@ -135,7 +137,7 @@ def read_blueprint_views(path):
     return views
 
 
-def check(path, expect_entities, min_rows, run_cli, expect_views=()):
+def check(path, expect_entities, min_rows, run_cli, expect_views=(), expect_series=()):
     """Checks the recording at `path`; returns the one-line report or raises CheckError."""
     with open(path, "rb") as stream:
         head = stream.read(len(RRD_FOURCC))
@@ -161,6 +163,14 @@ def check(path, expect_entities, min_rows, run_cli, expect_views=()):
     if short:
         raise CheckError(f"fewer than {min_rows} rows on {SIM_TIME}: {short}")
 
+    samples = max(rows[(e, SIM_TIME)] for e in transmitted)
+    for e in expect_series:
+        got = rows[(normalise(e), SIM_TIME)]
+        if got != samples:
+            raise CheckError(
+                f"series {e}: {got} rows on {SIM_TIME}, expected one per sample ({samples})"
+            )
+
     shadowed = sorted(static_components & temporal_components)
     if shadowed:
         raise CheckError(f"components both static and temporal (the static hides the rest): {shadowed}")
@@ -175,6 +185,7 @@ def check(path, expect_entities, min_rows, run_cli, expect_views=()):
     return (
         f"{path}: {len(entities)} entities, {len(expect_entities)} expected present; "
         f"blueprint with {len(views)} views, {len(expect_views)} expected present; "
+        f"{len(expect_series)} expected series with a row per sample; "
         f"{SIM_TIME} rows: {counts}; {note}"
     )
 
@@ -204,12 +215,24 @@ def main():
         help="a view the blueprint must hold (repeatable), e.g. '3D=engine on its mounts'",
     )
     parser.add_argument(
+        "--expect-series",
+        action="append",
+        default=[],
+        metavar="PATH",
+        help="a time series with a row at every sample (repeatable), e.g. mounts/front_left/snubber_force",
+    )
+    parser.add_argument(
         "--no-cli", action="store_true", help="do not run `python -m rerun rrd verify`"
     )
     args = parser.parse_args()
     try:
         report = check(
-            args.rrd, args.expect_entity, args.min_rows, not args.no_cli, args.expect_view
+            args.rrd,
+            args.expect_entity,
+            args.min_rows,
+            not args.no_cli,
+            args.expect_view,
+            args.expect_series,
         )
     except (CheckError, OSError) as e:
         print(f"check_rrd: FAIL: {args.rrd}: {e}", file=sys.stderr)
