@@ -35,6 +35,12 @@ if [ -f target/test-recordings/snubbers.rrd ]; then
     --expect-entity mounts/front_left/transmitted --expect-entity mounts/front_left/contacts \
     --expect-series mounts/front_left/snubber_force --expect-series mounts/rear_right/snubber_force
 fi
+# The periodic key-off of tests/transients.rs: the run document's summary, transient metrics
+# included, equals the run's --json.
+if [ -f target/test-recordings/key-off.rrd ]; then
+  "$venv/bin/python" tests/python/check_rrd.py target/test-recordings/key-off.rrd \
+    --expect-summary target/test-recordings/key-off.json
+fi
 
 # The Foxglove 3D channels (/tf, /scene) of real runs, validated against Foxglove's own JSON
 # Schemas (npm @foxglove/schemas, read with node from its jsonschema module).

@@ -566,3 +566,51 @@ fn compare_scores_a_key_off_by_its_transient_metrics() {
     );
     assert!(text.contains("transient over the event window"), "{text}");
 }
+
+/// The transient metrics reach the recordings: `run --json` of the periodic key-off (test
+/// window) against the summary in its MCAP file's `summary` metadata, equal as JSON (the
+/// transient block included, every figure bit for bit); the Rerun recording of the same run
+/// is kept with the JSON beside it (target/test-recordings/key-off.{rrd,json}) for
+/// tests/python/check_rrd.py --expect-summary, which reads the `run` document back.
+#[test]
+fn transient_metrics_reach_the_mcap_and_rerun_summaries() {
+    let dir = common::root().join("target/test-recordings");
+    std::fs::create_dir_all(&dir).expect("folder");
+    let (mcap, rrd, json) = (
+        dir.join("key-off.mcap"),
+        dir.join("key-off.rrd"),
+        dir.join("key-off.json"),
+    );
+    let out = common::mountsim(&[
+        "run",
+        "scenes/transients/standard-periodic-key-off.json",
+        "--test-duration",
+        "--quiet",
+        "--force",
+        "--json",
+        "--mcap",
+        mcap.to_str().expect("utf-8"),
+        "--rerun",
+        &format!("save={}", rrd.display()),
+    ]);
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    std::fs::write(&json, &out.stdout).expect("write");
+    let printed: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let transient = &printed["transient"];
+    for key in ["window_s", "mounts", "all_mounts", "engine_roll"] {
+        assert!(
+            !transient[key].is_null(),
+            "run --json lacks transient.{key}: {printed}"
+        );
+    }
+    let bytes = std::fs::read(&mcap).expect("the MCAP file");
+    let meta = common::mcap_metadata(&bytes, "summary").expect("a summary record");
+    let recorded: serde_json::Value =
+        serde_json::from_str(meta.get("json").expect("json")).expect("JSON");
+    assert_eq!(
+        recorded["transient"], *transient,
+        "the MCAP summary's transient block"
+    );
+    assert_eq!(recorded, printed, "the MCAP summary against run --json");
+    assert!(rrd.exists());
+}

@@ -153,6 +153,8 @@ pub struct MetricsRecorder {
     warnings: Vec<String>,
     /// The mounts with a snubber and their contacts so far: `(mount index, metrics)`.
     snubbers: Vec<(usize, SnubberMetrics)>,
+    /// The transient metrics over the scene's event window, if asked for and declared.
+    transient: Option<Box<TransientRecorder>>,
 }
 
 /// The reference of acceleration levels, m/s^2 (ISO 1683).
@@ -261,6 +263,17 @@ impl MetricsRecorder {
         self
     }
 
+    /// Also the transient metrics over `model`'s event window (cut to the run's duration),
+    /// if it declares one (docs/physics.md, section 13): the summary then carries them under
+    /// `transient`, so the summary every recorder's `finish` is given has them too.
+    pub fn with_transient(mut self, model: &crate::model::Model) -> Self {
+        self.transient = model.time.event_window_s.map(|(a, b)| {
+            let d = model.time.duration_s;
+            Box::new(TransientRecorder::new(model, (a.min(d), b.min(d)), false))
+        });
+        self
+    }
+
     /// The summary of what was recorded.
     pub fn summary(&self) -> RunSummary {
         let n = self.count.max(1) as f64;
@@ -292,7 +305,7 @@ impl MetricsRecorder {
             samples: self.count,
             warnings: self.warnings.clone(),
             snubbers: self.snubbers.iter().map(|(_, m)| m.clone()).collect(),
-            transient: None,
+            transient: self.transient.as_ref().map(|t| t.summary()),
         }
     }
 }
@@ -303,10 +316,17 @@ impl Recorder for MetricsRecorder {
         self.sums = vec![MountSums::default(); self.names.len()];
         self.transmitted_m_s2 = vec![Vec::new(); self.names.len()];
         self.bottom_force_n = vec![Vec::new(); self.names.len()];
+        if let Some(t) = self.transient.as_mut() {
+            t.start(info)?;
+        }
         Ok(())
     }
 
     fn record(&mut self, s: &Sample<'_>) -> Result<()> {
+        // Over its own event window, which may begin before the metric window.
+        if let Some(t) = self.transient.as_mut() {
+            t.record(s)?;
+        }
         // A small tolerance so that a window starting on a sample instant includes it.
         if s.time_s + 1e-12 < self.from_s {
             return Ok(());

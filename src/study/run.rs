@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
 use crate::error::{Error, Result};
-use crate::metrics::{MetricsRecorder, RunSummary, SharedMetrics, TransientRecorder};
+use crate::metrics::{MetricsRecorder, RunSummary, SharedMetrics};
 use crate::model::{Model, Receiver};
 #[cfg(feature = "parquet")]
 use crate::record::columnar::ParquetRecorder;
@@ -214,7 +214,6 @@ pub struct Run<'s> {
     scene_path: PathBuf,
     node_displacements: bool,
     metrics: SharedMetrics,
-    transient: Option<TransientRecorder>,
     histories: Option<MetricsRecorder>,
     mcap: Option<McapRecorder>,
     csv: Option<CsvRecorder>,
@@ -245,16 +244,13 @@ impl<'s> Run<'s> {
             Some(sink) => Some(rerun_recorder(model, sink, &geometry, display_gain)?),
             None => None,
         };
-        // Only the summary is kept: memory stays flat however long the run.
+        // Only the summary is kept: memory stays flat however long the run. A transient's
+        // metrics are part of it, so the recordings' summaries carry them too.
         let metrics = SharedMetrics::new(
             MetricsRecorder::summary_only(model.time.metrics_from_s, model.warnings.clone())
-                .with_snubbers(model),
+                .with_snubbers(model)
+                .with_transient(model),
         );
-        // A transient's metrics over its event window (cut to the run's duration).
-        let transient = model.time.event_window_s.map(|(a, b)| {
-            let d = model.time.duration_s;
-            TransientRecorder::new(model, (a.min(d), b.min(d)), false)
-        });
         let histories = recordings
             .time_histories
             .then(|| MetricsRecorder::new(0.0, Vec::new()));
@@ -292,7 +288,6 @@ impl<'s> Run<'s> {
             scene_path: scene_path.to_path_buf(),
             node_displacements: recordings.node_displacements,
             metrics,
-            transient,
             histories,
             mcap,
             csv,
@@ -335,9 +330,6 @@ impl<'s> Run<'s> {
             }
             if let Some(h) = self.histories.as_mut() {
                 recorders.push(h);
-            }
-            if let Some(t) = self.transient.as_mut() {
-                recorders.push(t);
             }
             #[cfg(feature = "rerun")]
             if let Some(r) = self.rerun.as_mut() {
@@ -382,11 +374,7 @@ impl<'s> Run<'s> {
             wav: self.wav.as_ref().is_some_and(|w| w.is_complete()),
         };
         let wav_gain = self.wav.as_ref().and_then(|w| w.gain()).cloned();
-        let outcome = result.map(|_| {
-            let mut summary = self.metrics.summary();
-            summary.transient = self.transient.as_ref().map(|t| t.summary());
-            summary
-        });
+        let outcome = result.map(|_| self.metrics.summary());
         Ok(RunReport {
             outcome,
             completed,

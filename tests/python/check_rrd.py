@@ -3,6 +3,7 @@
 
     python check_rrd.py FILE.rrd [--expect-entity PATH ...] [--min-rows N]
                                  [--expect-view CLASS=NAME ...] [--expect-series PATH ...]
+                                 [--expect-summary FILE.json]
 
 It checks that the file starts with the RRD magic ("RRF2") and holds exactly one recording
 of the application "mountsim", read through its footer (manifest) with
@@ -11,7 +12,8 @@ that every expected entity (such as mounts/front_left/transmitted; a leading "/"
 there; that every `mounts/<mount>/transmitted` series, and there must be at least one, has at
 least N rows on the `sim_time` timeline; that every expected series (such as
 mounts/front_left/snubber_force) is there with a row at every sample, as many `sim_time` rows
-as the mounts' transmitted series; that no entity has the same component both static
+as the mounts' transmitted series; that the `run` document's summary equals, as JSON, the
+given file (a `run --json` of the same run); that no entity has the same component both static
 and temporal (static data would hide the temporal data); and that the file carries one
 blueprint whose views include every expected `CLASS=NAME` (such as `3D=engine on its
 mounts` or `TimeSeries=transmitted acceleration [m/s^2]`). If the `rerun` CLI is available
@@ -24,6 +26,7 @@ reader API is new in 0.32 and still marked experimental: pin the version.
 """
 
 import argparse
+import json
 import os
 import subprocess
 import sys
@@ -137,7 +140,27 @@ def read_blueprint_views(path):
     return views
 
 
-def check(path, expect_entities, min_rows, run_cli, expect_views=(), expect_series=()):
+def run_summary(path):
+    """The summary JSON in the recording's `run` document (its one ```json block)."""
+    import rerun.experimental as rrx
+
+    reader = rrx.RrdReader(path)
+    store = reader.store(store=reader.recordings()[0])
+    for chunk in store.stream():
+        if chunk.entity_path != "/run":
+            continue
+        batch = chunk.to_record_batch()
+        if "TextDocument:text" not in batch.schema.names:
+            continue
+        for text in batch.column("TextDocument:text").to_pylist():
+            body = text[0] if text else ""
+            if "```json" in body:
+                return json.loads(body.split("```json", 1)[1].split("```", 1)[0])
+    raise CheckError("the run document holds no summary")
+
+
+def check(path, expect_entities, min_rows, run_cli, expect_views=(), expect_series=(),
+          expect_summary=None):
     """Checks the recording at `path`; returns the one-line report or raises CheckError."""
     with open(path, "rb") as stream:
         head = stream.read(len(RRD_FOURCC))
@@ -171,6 +194,14 @@ def check(path, expect_entities, min_rows, run_cli, expect_views=(), expect_seri
                 f"series {e}: {got} rows on {SIM_TIME}, expected one per sample ({samples})"
             )
 
+    if expect_summary is not None:
+        with open(expect_summary) as stream:
+            expected = json.load(stream)
+        got = run_summary(path)
+        if got != expected:
+            differ = sorted(k for k in set(got) | set(expected) if got.get(k) != expected.get(k))
+            raise CheckError(f"the run document's summary differs from {expect_summary} in {differ}")
+
     shadowed = sorted(static_components & temporal_components)
     if shadowed:
         raise CheckError(f"components both static and temporal (the static hides the rest): {shadowed}")
@@ -186,6 +217,7 @@ def check(path, expect_entities, min_rows, run_cli, expect_views=(), expect_seri
         f"{path}: {len(entities)} entities, {len(expect_entities)} expected present; "
         f"blueprint with {len(views)} views, {len(expect_views)} expected present; "
         f"{len(expect_series)} expected series with a row per sample; "
+        f"summary {'equal to ' + expect_summary if expect_summary else 'not compared'}; "
         f"{SIM_TIME} rows: {counts}; {note}"
     )
 
@@ -222,6 +254,11 @@ def main():
         help="a time series with a row at every sample (repeatable), e.g. mounts/front_left/snubber_force",
     )
     parser.add_argument(
+        "--expect-summary",
+        metavar="FILE",
+        help="a run --json of the same run, which the run document's summary must equal",
+    )
+    parser.add_argument(
         "--no-cli", action="store_true", help="do not run `python -m rerun rrd verify`"
     )
     args = parser.parse_args()
@@ -233,6 +270,7 @@ def main():
             not args.no_cli,
             args.expect_view,
             args.expect_series,
+            args.expect_summary,
         )
     except (CheckError, OSError) as e:
         print(f"check_rrd: FAIL: {args.rrd}: {e}", file=sys.stderr)
