@@ -38,17 +38,9 @@ impl DampingArg {
         self.0.describe()
     }
 
-    /// [`DampingArg::describe`] for a mount, saying that its viscoelastic materials follow
-    /// their own law whatever the model.
+    /// [`DampingArg::describe`] for a mount ([`crate::study::damping_description`]).
     pub fn describe_for(&self, mount: &crate::mount::Mount) -> String {
-        if mount.segments().any(|s| s.material.is_viscoelastic()) {
-            format!(
-                "{}; viscoelastic materials follow their own E*(omega) (E'(omega) without loss under none)",
-                self.describe()
-            )
-        } else {
-            self.describe()
-        }
+        crate::study::damping_description(mount, self.0)
     }
 }
 

@@ -1,17 +1,17 @@
 //! `mountsim campbell`: the Campbell diagram of a run, with the map's level along each
-//! engine order beside the steady solve's order level at the same speed.
+//! engine order beside the steady solve's order level at the same speed
+//! ([`crate::study::CampbellReport`]).
 
 use std::path::PathBuf;
 
 use clap::Args;
-use serde::Serialize;
 
 use super::args::OutputArgs;
 use super::output::{outln, print_json, OutputFile};
 use crate::error::{Error, Result};
-use crate::metrics::acceleration_level_db;
-use crate::metrics::campbell::{campbell, CampbellMap, CampbellSettings};
+use crate::metrics::campbell::CampbellSettings;
 use crate::plot::{self, CampbellFigure};
+use crate::study::CampbellReport;
 
 /// Arguments of `mountsim campbell`.
 #[derive(Debug, Args)]
@@ -37,29 +37,6 @@ pub struct CampbellArgs {
     // time_s, frequency_hz, level_db); --plot: the diagram.
     #[command(flatten)]
     output: OutputArgs,
-}
-
-/// The map's level along one order, frame by frame, beside the steady solve's.
-#[derive(Debug, Serialize)]
-pub struct OrderLine {
-    /// The order.
-    pub order: f64,
-    /// The map ("all mounts" or a mount's name).
-    pub map: String,
-    /// Per frame: rpm, the order's frequency (Hz), the map's level there and the steady
-    /// order level at that speed (dB re 1e-6 m/s^2).
-    pub points: Vec<[f64; 4]>,
-}
-
-/// What `mountsim campbell --json` prints.
-#[derive(Debug, Serialize)]
-pub struct CampbellReport {
-    /// The maps.
-    pub map: CampbellMap,
-    /// The model's natural frequencies below `f_max`, Hz.
-    pub natural_frequencies_hz: Vec<f64>,
-    /// Every map's level along every order.
-    pub order_lines: Vec<OrderLine>,
 }
 
 /// Runs `mountsim campbell`.
@@ -103,22 +80,15 @@ pub fn run(args: &CampbellArgs) -> Result<CampbellReport> {
             )
         })?
     };
-    let scene = {
-        let d = scene.model.time.duration_s;
-        scene.with_duration(d, 0.0)
-    };
-    let run = crate::study::run_model(&args.scene, scene.clone())?;
     let hop = ((1.0 - args.overlap) * args.frame as f64).round().max(1.0) as usize;
-    let map = campbell(
-        &run.metrics,
-        &names,
-        CampbellSettings {
-            frame_samples: args.frame,
-            hop_samples: hop,
-            padding: 8,
-            f_max_hz: args.f_max,
-        },
-    );
+    let settings = CampbellSettings {
+        frame_samples: args.frame,
+        hop_samples: hop,
+        padding: 8,
+        f_max_hz: args.f_max,
+    };
+    let report = CampbellReport::compute(&args.scene, &scene, settings)?;
+    let map = &report.map;
     if map.times_s.is_empty() {
         return Err(Error::argument(
             "--frame",
@@ -128,46 +98,6 @@ pub fn run(args: &CampbellArgs) -> Result<CampbellReport> {
                 args.frame
             ),
         ));
-    }
-    let natural: Vec<f64> = scene
-        .linear
-        .modes()
-        .iter()
-        .map(|m| m.0)
-        .filter(|f| *f <= args.f_max)
-        .collect();
-    let orders = scene.model.orders();
-    let steady: Vec<_> = map
-        .rpm
-        .iter()
-        .map(|&r| scene.linear.steady(&scene.model, r))
-        .collect();
-    let mut order_lines = Vec::new();
-    for (m, name) in map.names.iter().enumerate() {
-        for &order in &orders {
-            let points = map
-                .rpm
-                .iter()
-                .enumerate()
-                .filter_map(|(f, &rpm)| {
-                    let hz = order * rpm / 60.0;
-                    let level = map.level_at(m, f, hz)?;
-                    let o = steady[f].orders.iter().find(|o| o.order == order)?;
-                    let rms_of = |i: usize| o.transmitted_m_s2[i].norm() / std::f64::consts::SQRT_2;
-                    let rms = if m < names.len() {
-                        rms_of(m)
-                    } else {
-                        crate::metrics::rms_over_mounts((0..names.len()).map(|i| rms_of(i).powi(2)))
-                    };
-                    Some([rpm, hz, level, acceleration_level_db(rms)])
-                })
-                .collect();
-            order_lines.push(OrderLine {
-                order,
-                map: name.clone(),
-                points,
-            });
-        }
     }
     if let Some(file) = plot_file {
         let title = format!(
@@ -185,18 +115,13 @@ pub fn run(args: &CampbellArgs) -> Result<CampbellReport> {
                 rpm: &map.rpm,
                 frequencies_hz: &map.frequencies_hz,
                 levels_db: &map.levels_db[plotted],
-                orders: &orders,
-                natural_hz: &natural,
+                orders: &report.orders,
+                natural_hz: &report.natural_frequencies_hz,
             },
         )
         .map_err(|e| file.error(e))?;
         file.commit()?;
     }
-    let report = CampbellReport {
-        map,
-        natural_frequencies_hz: natural,
-        order_lines,
-    };
     if args.output.json {
         print_json(&report)?;
     } else if args.output.csv {

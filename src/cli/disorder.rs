@@ -1,24 +1,20 @@
 //! `mountsim disorder`: an ensemble of randomly perturbed mounts ([`crate::disorder`]): per
 //! frequency the percentiles and means of the samples' transmissibility and the localisation
-//! factor, beside the periodic mount's transmissibility and attenuation.
+//! factor, beside the periodic mount's transmissibility and attenuation
+//! ([`crate::study::DisorderReport`]).
 
 use std::path::PathBuf;
-use std::time::Instant;
 
 use clap::{Args, ValueEnum};
-use serde::Serialize;
 
 use super::args::{DampingArg, OutputArgs};
 use super::bands::describe_mount;
 use super::output::{outln, print_json, OutputFile};
 use super::progress;
-use crate::disorder::{
-    ensemble, Disorder, DisorderError, Distribution, Ensemble, EnsembleParameters, EnsemblePoint,
-    FrequencyGrid,
-};
+use crate::disorder::{Disorder, DisorderError, Distribution, EnsembleParameters, FrequencyGrid};
 use crate::error::{Error, Result};
 use crate::scene::read_mount;
-use crate::tmm::{stop_bands, Damping};
+use crate::study::{stop_bands_hz, DisorderReport};
 
 /// The distribution of the relative deviations (`--distribution`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -79,37 +75,6 @@ pub struct DisorderArgs {
     quiet: bool,
 }
 
-/// The whole report of `mountsim disorder`.
-#[derive(Debug, Serialize)]
-pub struct DisorderReport {
-    /// The mount's name.
-    pub mount: String,
-    /// The file it was read from.
-    pub file: String,
-    /// Cells per sample.
-    pub cells: usize,
-    /// Standard deviation of the relative deviations.
-    pub sigma: f64,
-    /// "normal" or "uniform".
-    pub distribution: String,
-    /// The generator's seed.
-    pub seed: u64,
-    /// Samples.
-    pub samples: usize,
-    /// The damping model.
-    pub damping: String,
-    /// Cells in the localisation chain (samples times cells).
-    pub chain_cells: u64,
-    /// Batches of the localisation factor's standard error.
-    pub batches: usize,
-    /// Wall time of the ensemble, s.
-    pub wall_time_s: f64,
-    /// Threads it ran on.
-    pub threads: usize,
-    /// One point per frequency.
-    pub points: Vec<EnsemblePoint>,
-}
-
 /// The command-line argument a library parameter comes from.
 fn argument_of(e: DisorderError) -> Error {
     let argument = match e.parameter {
@@ -149,62 +114,32 @@ pub fn run(args: &DisorderArgs) -> Result<()> {
         damping: args.damping.0,
         ..EnsembleParameters::default()
     };
-
     let bar = progress::bar(
         progress::shown(args.quiet || args.output.json),
         grid.points() as u64,
         "{bar:40} {pos}/{len} frequencies, ETA {eta}",
     );
     let progress = |n: usize| bar.inc(n as u64);
-    let started = Instant::now();
-    let result = ensemble(&mount, &disorder, &grid, &parameters, Some(&progress));
-    let wall_time_s = started.elapsed().as_secs_f64();
+    let report = DisorderReport::compute(
+        &args.mount,
+        &mount,
+        &disorder,
+        &grid,
+        &parameters,
+        Some(&progress),
+    );
     bar.finish_and_clear();
-    let Ensemble {
-        points,
-        samples,
-        cells,
-        chain_cells,
-        batches,
-    } = result.map_err(argument_of)?;
-
-    let report = DisorderReport {
-        mount: mount.name().to_string(),
-        file: args.mount.display().to_string(),
-        cells,
-        sigma: disorder.sigma(),
-        distribution: distribution.name().to_string(),
-        seed: disorder.seed(),
-        samples,
-        damping: args.damping.describe_for(&mount),
-        chain_cells,
-        batches,
-        wall_time_s,
-        threads: rayon::current_num_threads(),
-        points,
-    };
-
+    let report = report.map_err(argument_of)?;
     if let Some(file) = plot_file {
-        let bands: Vec<(f64, f64)> = stop_bands(
-            &mount.continuum_cell(Damping::None),
-            args.f_min_hz,
-            args.f_max_hz,
-        )
-        .iter()
-        .map(|b| (b.lower_hz, b.upper_hz))
-        .collect();
-        let title = format!(
-            "{}: {} cells, sigma {} ({}), {} samples",
-            report.mount, report.cells, report.sigma, report.distribution, report.samples
-        );
-        crate::plot::disorder(file.partial_path(), &title, &report.points, &bands)
+        let bands = stop_bands_hz(&mount, args.f_min_hz, args.f_max_hz);
+        crate::plot::disorder(file.partial_path(), &report.title(), &report.points, &bands)
             .map_err(|reason| file.error(reason))?;
         let path = file.commit()?;
+        // Under --json nothing but errors goes to standard error.
         if !args.output.json {
             eprintln!("wrote {}", path.display());
         }
     }
-
     if args.output.json {
         print_json(&report)?;
     } else if args.output.csv {

@@ -1,21 +1,16 @@
-//! `mountsim material`: the material law of every material a mount file uses. For a
-//! viscoelastic material, its Prony terms, its relaxed and glassy moduli, what its fit
-//! reached, and `E'(f)` and `eta(f)` against the fit's target (the constant-Q model of a
-//! constant-loss-factor fit, the rows of a table); for a hysteretic one, `E` and `eta`.
+//! `mountsim material`: the material law of every material a mount file uses
+//! ([`crate::study::MaterialsReport`]), as a table, JSON or CSV, with an optional plot of
+//! `E'(f)` and `eta(f)` against the fit's target.
 
-use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use clap::Args;
-use serde::Serialize;
 
 use super::args::OutputArgs;
-use super::output::{outln, OutputFile};
+use super::output::{outln, print_json, OutputFile};
 use crate::error::{Error, Result};
-use crate::material::viscoelastic::{FitReport, PronySeries, PronyTerm};
-use crate::material::Material;
-use crate::plot::{self, FrfSeries};
-use crate::scene::{read_json, LawSource, MountFile, ResolvedMaterial};
+use crate::plot;
+use crate::study::MaterialsReport;
 
 /// Arguments of `mountsim material`.
 #[derive(Debug, Args)]
@@ -27,56 +22,6 @@ pub struct MaterialArgs {
     per_decade: usize,
     #[command(flatten)]
     output: OutputArgs,
-}
-
-/// One frequency of a material's curve.
-#[derive(Debug, Clone, Serialize)]
-pub struct CurvePoint {
-    /// Frequency, Hz.
-    pub frequency_hz: f64,
-    /// Storage modulus of the material's law, Pa.
-    pub storage_modulus_pa: f64,
-    /// Loss factor of the material's law.
-    pub loss_factor: f64,
-    /// The target's storage modulus there (constant-Q model or table row), Pa.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub target_storage_modulus_pa: Option<f64>,
-    /// The target's loss factor there.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub target_loss_factor: Option<f64>,
-}
-
-/// One material's report.
-#[derive(Debug, Serialize)]
-pub struct MaterialReport {
-    /// Its name.
-    pub name: String,
-    /// `hysteretic`, or `viscoelastic (terms | constant loss factor | table)`.
-    pub law: String,
-    /// Density, kg/m^3.
-    pub density_kg_m3: f64,
-    /// The relaxed (static) modulus, Pa (E of a hysteretic material).
-    pub relaxed_modulus_pa: f64,
-    /// The glassy (instantaneous) modulus, Pa (E of a hysteretic material).
-    pub glassy_modulus_pa: f64,
-    /// Loss factor (nominal for a viscoelastic material).
-    pub loss_factor: f64,
-    /// The Maxwell branches, sorted by relaxation time.
-    pub terms: Vec<PronyTerm>,
-    /// What the fit reached, for a fitted law.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub fit: Option<FitReport>,
-    /// `E'(f)` and `eta(f)` over the curve's frequencies.
-    pub points: Vec<CurvePoint>,
-}
-
-/// The whole report.
-#[derive(Debug, Serialize)]
-pub struct MaterialsReport {
-    /// The file read.
-    pub file: String,
-    /// One entry per material the mount defines or uses.
-    pub materials: Vec<MaterialReport>,
 }
 
 /// Runs `mountsim material`.
@@ -91,162 +36,46 @@ pub fn run(args: &MaterialArgs) -> Result<()> {
         Some(p) => Some(OutputFile::prepare_plot(p, args.output.force, "--plot")?),
         None => None,
     };
-    let file: MountFile = read_json(&args.mount)?;
-    let defined = file
-        .resolve_materials(args.mount.parent())
-        .map_err(|e| Error::field(&args.mount, e.field, e.reason))?;
-    // Checks the whole mount too, so that the command accepts what `bands` accepts.
-    let name = args
-        .mount
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "mount".to_string());
-    let mount = file
-        .to_mount_in(&name, args.mount.parent())
-        .map_err(|e| Error::field(&args.mount, e.field, e.reason))?;
-    let mut used: BTreeMap<String, ResolvedMaterial> = BTreeMap::new();
-    for s in mount
-        .engine_end()
-        .iter()
-        .chain(mount.cell())
-        .chain(mount.receiver_end())
-    {
-        let name = s.material.name.clone();
-        let resolved = defined.get(&name).cloned().unwrap_or(ResolvedMaterial {
-            material: s.material.clone(),
-            source: None,
-        });
-        used.entry(name).or_insert(resolved);
-    }
-    let materials: Vec<MaterialReport> = used
-        .values()
-        .map(|r| material_report(r, args.per_decade))
-        .collect();
-    let report = MaterialsReport {
-        file: args.mount.display().to_string(),
-        materials,
-    };
-
+    let report = MaterialsReport::read(&args.mount, args.per_decade)?;
     if let Some(file) = plot_file {
-        plot_report(&file, &report)?;
-        let path = file.commit()?;
-        eprintln!("wrote {}", path.display());
+        file.draw(|path| {
+            plot::curves(
+                path,
+                &report.file,
+                "log10 frequency (Hz)",
+                "loss factor (%), storage modulus (MPa)",
+                &report.series(),
+            )
+        })?;
     }
     if args.output.json {
-        outln!(
-            "{}",
-            serde_json::to_string_pretty(&report).map_err(|e| Error::Write {
-                path: "<stdout>".into(),
-                reason: e.to_string(),
-            })?
-        );
+        print_json(&report)?;
     } else if args.output.csv {
-        outln!("material,frequency_hz,storage_modulus_pa,loss_factor,target_storage_modulus_pa,target_loss_factor");
-        for m in &report.materials {
-            for p in &m.points {
-                outln!(
-                    "{},{},{},{},{},{}",
-                    m.name,
-                    p.frequency_hz,
-                    p.storage_modulus_pa,
-                    p.loss_factor,
-                    p.target_storage_modulus_pa
-                        .map_or(String::new(), |v| v.to_string()),
-                    p.target_loss_factor
-                        .map_or(String::new(), |v| v.to_string())
-                );
-            }
-        }
+        print_csv(&report)?;
     } else {
         print_table(&report)?;
     }
     Ok(())
 }
 
-fn log_grid(lo_hz: f64, hi_hz: f64, per_decade: usize) -> Vec<f64> {
-    let decades = (hi_hz / lo_hz).log10();
-    let n = ((decades * per_decade as f64).round() as usize).max(1);
-    (0..=n)
-        .map(|i| lo_hz * 10f64.powf(decades * i as f64 / n as f64))
-        .collect()
-}
-
-fn material_report(r: &ResolvedMaterial, per_decade: usize) -> MaterialReport {
-    let m: &Material = &r.material;
-    let (law, fit) = match &r.source {
-        None => ("hysteretic".to_string(), None),
-        Some(LawSource::Terms) => ("viscoelastic (terms)".to_string(), None),
-        Some(LawSource::ConstantLossFactor { report, .. }) => (
-            "viscoelastic (constant loss factor fit)".to_string(),
-            Some(report.clone()),
-        ),
-        Some(LawSource::Table { report, .. }) => {
-            ("viscoelastic (table fit)".to_string(), Some(report.clone()))
+fn print_csv(report: &MaterialsReport) -> Result<()> {
+    outln!("material,frequency_hz,storage_modulus_pa,loss_factor,target_storage_modulus_pa,target_loss_factor");
+    for m in &report.materials {
+        for p in &m.points {
+            outln!(
+                "{},{},{},{},{},{}",
+                m.name,
+                p.frequency_hz,
+                p.storage_modulus_pa,
+                p.loss_factor,
+                p.target_storage_modulus_pa
+                    .map_or(String::new(), |v| v.to_string()),
+                p.target_loss_factor
+                    .map_or(String::new(), |v| v.to_string())
+            );
         }
-    };
-    let series = m
-        .relaxation
-        .clone()
-        .unwrap_or_else(|| PronySeries::elastic(m.youngs_modulus_pa));
-    let mut terms = series.terms.clone();
-    terms.sort_by(|a, b| a.relaxation_time_s.total_cmp(&b.relaxation_time_s));
-    let points: Vec<CurvePoint> = match &r.source {
-        Some(LawSource::Table { points, .. }) => points
-            .iter()
-            .map(|p| CurvePoint {
-                frequency_hz: p.frequency_hz,
-                storage_modulus_pa: series.storage_modulus_pa(p.frequency_hz),
-                loss_factor: series.loss_factor(p.frequency_hz),
-                target_storage_modulus_pa: Some(p.storage_modulus_pa),
-                target_loss_factor: Some(p.loss_factor()),
-            })
-            .collect(),
-        Some(LawSource::ConstantLossFactor { target, .. }) => {
-            let model = target.constant_q_model();
-            log_grid(target.band_lo_hz, target.band_hi_hz, per_decade)
-                .into_iter()
-                .map(|f| CurvePoint {
-                    frequency_hz: f,
-                    storage_modulus_pa: series.storage_modulus_pa(f),
-                    loss_factor: series.loss_factor(f),
-                    target_storage_modulus_pa: Some(model.storage_modulus_pa(f)),
-                    target_loss_factor: Some(target.loss_factor),
-                })
-                .collect()
-        }
-        other => log_grid(1.0, 1.0e4, per_decade)
-            .into_iter()
-            .map(|f| {
-                let hysteretic = other.is_none();
-                CurvePoint {
-                    frequency_hz: f,
-                    storage_modulus_pa: if hysteretic {
-                        m.youngs_modulus_pa
-                    } else {
-                        series.storage_modulus_pa(f)
-                    },
-                    loss_factor: if hysteretic {
-                        m.loss_factor
-                    } else {
-                        series.loss_factor(f)
-                    },
-                    target_storage_modulus_pa: None,
-                    target_loss_factor: None,
-                }
-            })
-            .collect(),
-    };
-    MaterialReport {
-        name: m.name.clone(),
-        law,
-        density_kg_m3: m.density_kg_m3,
-        relaxed_modulus_pa: m.youngs_modulus_pa,
-        glassy_modulus_pa: m.glassy_modulus_pa(),
-        loss_factor: m.loss_factor,
-        terms,
-        fit,
-        points,
     }
+    Ok(())
 }
 
 fn print_table(report: &MaterialsReport) -> Result<()> {
@@ -312,52 +141,4 @@ fn print_table(report: &MaterialsReport) -> Result<()> {
         }
     }
     Ok(())
-}
-
-/// Plots each material's loss factor (in %) and storage modulus (in MPa) against log10 of
-/// frequency, the targets dashed.
-fn plot_report(file: &OutputFile, report: &MaterialsReport) -> Result<()> {
-    let mut series = Vec::new();
-    for m in &report.materials {
-        let curve =
-            |label: String, f: &dyn Fn(&CurvePoint) -> Option<f64>, dashed: bool| FrfSeries {
-                label,
-                points: m
-                    .points
-                    .iter()
-                    .filter_map(|p| f(p).map(|v| (p.frequency_hz.log10(), v)))
-                    .collect(),
-                dashed,
-            };
-        series.push(curve(
-            format!("{}: loss factor (%)", m.name),
-            &|p| Some(100.0 * p.loss_factor),
-            false,
-        ));
-        series.push(curve(
-            format!("{}: E' (MPa)", m.name),
-            &|p| Some(p.storage_modulus_pa * 1e-6),
-            false,
-        ));
-        if m.points.iter().any(|p| p.target_loss_factor.is_some()) {
-            series.push(curve(
-                format!("{}: target loss factor (%)", m.name),
-                &|p| p.target_loss_factor.map(|v| 100.0 * v),
-                true,
-            ));
-            series.push(curve(
-                format!("{}: target E' (MPa)", m.name),
-                &|p| p.target_storage_modulus_pa.map(|v| v * 1e-6),
-                true,
-            ));
-        }
-    }
-    plot::curves(
-        file.partial_path(),
-        &report.file,
-        "log10 frequency (Hz)",
-        "loss factor (%), storage modulus (MPa)",
-        &series,
-    )
-    .map_err(|reason| file.error(reason))
 }

@@ -1,6 +1,6 @@
 //! `mountsim orders`: order cuts of one or more runs (tracked on the crank angle) beside the
 //! steady solve's at the same speeds: a table, JSON, CSV, UFF dataset 58, and one figure
-//! that overlays the scenes order by order (level and phase).
+//! that overlays the scenes order by order (level and phase) ([`OrderCuts::of_runs`]).
 
 use std::path::PathBuf;
 
@@ -9,8 +9,8 @@ use clap::Args;
 use super::args::OutputArgs;
 use super::output::{check_distinct, outln, print_json, OutputFile};
 use crate::error::{Error, Result};
-use crate::plot::{self, OrderPanel, OrderSeries};
-use crate::study::orders::{order_cuts, OrderCuts};
+use crate::plot;
+use crate::study::orders::{OrderCuts, OrderTracking, OrdersError};
 use crate::CheckedScene;
 
 /// Arguments of `mountsim orders`.
@@ -114,20 +114,15 @@ pub fn run(args: &OrdersArgs) -> Result<OrderCuts> {
             }
         }
     }
-    let per_scene: Vec<Result<OrderCuts>> = {
-        use rayon::prelude::*;
-        args.scenes
-            .par_iter()
-            .zip(scenes.par_iter())
-            .map(|(path, scene)| cuts_of(args, path, scene))
-            .collect()
-    };
-    let per_scene = per_scene.into_iter().collect::<Result<Vec<_>>>()?;
-    let cuts = OrderCuts {
+    let tracking = OrderTracking {
+        orders: args.orders.clone(),
+        rpm_step: args.rpm_step,
         revolutions: args.revolutions,
-        bandwidth_orders: 1.5 / args.revolutions,
-        cuts: per_scene.into_iter().flat_map(|c| c.cuts).collect(),
     };
+    let cuts = OrderCuts::of_runs(&args.scenes, &scenes, &tracking).map_err(|e| match e {
+        OrdersError::Run(e) => e,
+        e @ OrdersError::NoWholeWindow { .. } => Error::argument("--revolutions", e.to_string()),
+    })?;
     if let Some(file) = plot_file {
         plot::order_cuts(
             file.partial_path(),
@@ -135,23 +130,13 @@ pub fn run(args: &OrdersArgs) -> Result<OrderCuts> {
                 "order cuts at {mount}, tracked (solid, {} rev window) and steady (dashed)",
                 args.revolutions
             ),
-            &panels(args, &cuts, &mount),
+            &cuts.panels(&args.scenes, &mount),
         )
         .map_err(|e| file.error(e))?;
         file.commit()?;
     }
     if let Some(file) = uff_file {
-        let mut datasets = Vec::new();
-        for (path, scene) in args.scenes.iter().zip(&scenes) {
-            let name = path.display().to_string();
-            let of_scene: Vec<_> = cuts.cuts.iter().filter(|c| c.scene == name).collect();
-            datasets.extend(crate::export::tracked_order_functions(
-                &name,
-                &scene.model,
-                &of_scene,
-                cuts.revolutions,
-            ));
-        }
+        let datasets = cuts.uff_datasets(&args.scenes, &scenes);
         let text = crate::export::uff::uff58_text(&datasets).map_err(|e| file.error(e))?;
         file.write_all(text.as_bytes())?;
         file.commit()?;
@@ -168,79 +153,6 @@ pub fn run(args: &OrdersArgs) -> Result<OrderCuts> {
 
 fn mount_names(scene: &CheckedScene) -> Vec<&str> {
     scene.model.mounts.iter().map(|m| m.name.as_str()).collect()
-}
-
-/// Runs one scene and cuts its orders on the rpm grid.
-fn cuts_of(args: &OrdersArgs, path: &std::path::Path, scene: &CheckedScene) -> Result<OrderCuts> {
-    let orders = args.orders.clone().unwrap_or_else(|| scene.model.orders());
-    let run = crate::study::run_model(path, scene.clone())?;
-    let m = &run.metrics;
-    let lo = m.rpm.iter().cloned().fold(f64::INFINITY, f64::min);
-    let hi = m.rpm.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    let first = (lo / args.rpm_step).ceil() as i64;
-    let last = (hi / args.rpm_step).floor() as i64;
-    let speeds: Vec<f64> = (first..=last).map(|k| k as f64 * args.rpm_step).collect();
-    let cuts = order_cuts(
-        &path.display().to_string(),
-        scene,
-        m,
-        &orders,
-        &speeds,
-        args.revolutions,
-    );
-    if cuts.cuts.iter().all(|c| c.tracked.is_empty()) {
-        return Err(Error::argument(
-            "--revolutions",
-            format!(
-                "{}: the run ({lo:.0} to {hi:.0} rpm) has no speed on the {} rpm grid with {} whole revolutions around it",
-                path.display(),
-                args.rpm_step,
-                args.revolutions
-            ),
-        ));
-    }
-    Ok(cuts)
-}
-
-/// The figure's panels: one per order (in the order first met), each scene's tracked and
-/// steady cut of `mount` in the scene's colour.
-fn panels(args: &OrdersArgs, cuts: &OrderCuts, mount: &str) -> Vec<OrderPanel> {
-    let mut panels: Vec<OrderPanel> = Vec::new();
-    for c in cuts.cuts.iter().filter(|c| c.mount == mount) {
-        let color = args
-            .scenes
-            .iter()
-            .position(|p| p.display().to_string() == c.scene)
-            .unwrap_or(0);
-        let label = std::path::Path::new(&c.scene)
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| c.scene.clone());
-        let panel = match panels.iter().position(|p| p.order == c.order) {
-            Some(i) => &mut panels[i],
-            None => {
-                panels.push(OrderPanel {
-                    order: c.order,
-                    series: Vec::new(),
-                });
-                let last = panels.len() - 1;
-                &mut panels[last]
-            }
-        };
-        for (what, points, dashed) in [("tracked", &c.tracked, false), ("steady", &c.steady, true)]
-        {
-            panel.series.push(OrderSeries {
-                label: format!("{label} {what}"),
-                color,
-                dashed,
-                points: points
-                    .iter()
-                    .map(|p| (p.rpm, p.level_db, p.phase_deg))
-                    .collect(),
-            });
-        }
-    }
-    panels
 }
 
 fn print_csv(cuts: &OrderCuts) -> Result<()> {

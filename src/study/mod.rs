@@ -1,4 +1,8 @@
 //! Studies over scenes and mounts, the workflows behind the commands:
+//! - [`BandsReport`]: the propagation constant and stop bands of a mount's cell (`bands`);
+//! - [`MaterialsReport`]: the material laws of a mount file (`material`);
+//! - [`DisorderReport`]: an ensemble of randomly perturbed mounts (`disorder`);
+//! - [`CampbellReport`]: a run's Campbell diagram and order lines (`campbell`);
 //! - [`FrfReport`]: the transmissibility or dynamic stiffness of finite mounts (`frf`);
 //! - [`SteadySweep`]: a scene's steady state per order over a list of speeds (`steady`);
 //! - [`ModesReport`]: a scene's natural modes and torque roll axis (`modes`);
@@ -9,26 +13,34 @@
 //! - [`orders`]: a run's order cuts beside the steady solve's (`orders`);
 //! - [`Run`]: a scene run in the time domain with its recordings (`run`).
 
+mod bands;
 mod baseline;
+mod campbell;
 mod compare;
+mod disorder;
 mod frf;
+mod material;
 mod modes;
 pub mod orders;
 pub mod run;
 mod steady;
 
+pub use bands::{damping_description, BandPoint, BandsReport, LumpedReport, StopBandReport};
 pub use baseline::{
     check, check_applies, metric_names, metrics_of, read_baseline,
     scene_file_name as scene_file_name_of, Baseline, CheckRow,
 };
+pub use campbell::{CampbellReport, OrderLine};
 pub use compare::{
     analyse, insertion_loss_db, run_model, run_scene, score, score_transient, Comparison,
     ComparisonEntry, ComparisonFile, ComparisonReport, OrderResult, SceneAnalysis, SceneRun,
     ScoredScene, TransientScore, RPM_BAND_WIDTH, TRANSIENT_LEFT_OUT,
 };
+pub use disorder::{stop_bands_hz, DisorderReport};
 pub use frf::{
     CurvePoints, FrfCurve, FrfPoint, FrfQuantity, FrfReport, FrfSettings, StiffnessPoint,
 };
+pub use material::{CurvePoint, MaterialReport, MaterialsReport};
 pub use modes::{
     closed_in_operating_range, scene_torque_axis, EnergyReport, GroupReport, ModeReport,
     ModesReport, TraReport,
