@@ -7,6 +7,7 @@ use clap::Args;
 
 use super::output::{outln, print_json, OutputFile};
 use super::progress::{self, StageBars};
+use crate::design::placement::is_placement_spec;
 use crate::design::{
     evaluate_starts, merge, read_candidates, read_design_spec, Candidates, DesignProblem,
     Evaluation, MergeError, Objective, Shard, Study,
@@ -23,9 +24,9 @@ pub struct DesignArgs {
     /// Write the best design as a mount file here.
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
-    /// Write the spec's scene with the best design as its mounts here (it reads the mount
-    /// file given by --out).
-    #[arg(long, value_name = "FILE", requires = "out")]
+    /// Write the spec's scene with the best design as its mounts here (for a cell design it
+    /// reads the mount file given by --out; a placement's scene holds its mounts inline).
+    #[arg(long, value_name = "FILE")]
     pub scene_out: Option<PathBuf>,
     /// Plot the transmitted RMS against rpm for the baselines and the best design.
     #[arg(long, value_name = "FILE")]
@@ -125,7 +126,7 @@ fn print_table(problem: &DesignProblem, rows: &[&Evaluation]) -> Result<()> {
 
 /// The path of `target` as a scene at `scene` would name it: relative to the scene's
 /// folder when it lies below it, else absolute.
-fn relative_to_scene(target: &Path, scene: &Path) -> String {
+pub(super) fn relative_to_scene(target: &Path, scene: &Path) -> String {
     let abs = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
     let (target, folder) = (abs(target), abs(scene.parent().unwrap_or(Path::new("."))));
     match target.strip_prefix(&folder) {
@@ -134,7 +135,22 @@ fn relative_to_scene(target: &Path, scene: &Path) -> String {
     }
 }
 
-/// Runs `mountsim design`.
+/// `--samples`, checked.
+pub(super) fn samples_arg(args: &DesignArgs) -> Result<Option<usize>> {
+    match args.samples {
+        Some(n) if n == 0 || n > crate::design::spec::MAX_SAMPLES => Err(Error::argument(
+            "--samples",
+            format!(
+                "must lie in 1..={} (got {n})",
+                crate::design::spec::MAX_SAMPLES
+            ),
+        )),
+        other => Ok(other),
+    }
+}
+
+/// Runs `mountsim design`: a cell design, or a placement when the spec has a `placement`
+/// block.
 pub fn run(args: &DesignArgs) -> Result<()> {
     // The free-text flag parsed before anything is read.
     let shard = args
@@ -142,17 +158,17 @@ pub fn run(args: &DesignArgs) -> Result<()> {
         .as_deref()
         .map(|s| Shard::parse(s).map_err(|e| Error::argument("--shard", e.to_string())))
         .transpose()?;
+    if is_placement_spec(&args.spec)? {
+        return super::placement::run(args, shard);
+    }
+    if args.scene_out.is_some() && args.out.is_none() {
+        return Err(Error::argument(
+            "--scene-out",
+            "a cell design's scene reads the mount file written by --out: give --out too",
+        ));
+    }
     let mut problem = read_design_spec(&args.spec)?;
-    if let Some(n) = args.samples {
-        if n == 0 || n > crate::design::spec::MAX_SAMPLES {
-            return Err(Error::argument(
-                "--samples",
-                format!(
-                    "must lie in 1..={} (got {n})",
-                    crate::design::spec::MAX_SAMPLES
-                ),
-            ));
-        }
+    if let Some(n) = samples_arg(args)? {
         problem.search.samples = n;
         problem.spec.search.samples = n;
     }
@@ -370,7 +386,8 @@ pub fn run_merge(args: &MergeArgs) -> Result<()> {
     let out = OutputFile::prepare(&args.out, args.force)?;
     let mut parts = Vec::new();
     for f in &args.files {
-        let c: Candidates = read_json(f)?;
+        // The starts are merged as they are, whatever kind of study they belong to.
+        let c: Candidates<serde_json::Value> = read_json(f)?;
         parts.push((f.display().to_string(), c));
     }
     let merged = merge(parts).map_err(|e| match e {

@@ -12,6 +12,7 @@ mod material;
 mod modes;
 mod orders;
 mod output;
+mod placement;
 mod progress;
 mod run;
 pub mod signals;

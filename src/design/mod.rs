@@ -40,6 +40,7 @@
 pub mod candidate;
 pub mod explain;
 pub mod objective;
+pub mod placement;
 pub mod search;
 pub mod spec;
 pub mod study;

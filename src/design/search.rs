@@ -279,9 +279,10 @@ impl Shard {
     }
 }
 
-/// The start stage's output: every start this shard owns, evaluated.
+/// The start stage's output: every start this shard owns, evaluated (a cell design's
+/// [`Evaluation`]s by default, a placement's otherwise).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Candidates {
+pub struct Candidates<E = Evaluation> {
     /// The spec as written (a merge refuses shards of different specs).
     pub spec: serde_json::Value,
     /// The number of start samples of the whole study.
@@ -291,7 +292,7 @@ pub struct Candidates {
     /// Out of how many.
     pub shard_count: usize,
     /// `(start index, evaluation)`, ascending by index.
-    pub starts: Vec<(usize, Evaluation)>,
+    pub starts: Vec<(usize, E)>,
 }
 
 /// Evaluates the starts of `shard` in parallel; `progress` is called once per start.
@@ -327,7 +328,7 @@ pub fn evaluate_starts(
 /// Combines shard outputs: the same spec and sample count, each shard once, all shards
 /// present. The result is what one unsharded run writes. `names` label the inputs in
 /// errors.
-pub fn merge(parts: Vec<(String, Candidates)>) -> Result<Candidates, MergeError> {
+pub fn merge<E: Clone>(parts: Vec<(String, Candidates<E>)>) -> Result<Candidates<E>, MergeError> {
     let Some((first_name, first)) = parts.first() else {
         return Err(MergeError::NoParts);
     };
