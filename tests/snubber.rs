@@ -475,3 +475,38 @@ fn the_stop_check_takes_the_worst_mean_torque_over_a_time_table() {
         "{err}"
     );
 }
+
+/// A stop with no gap touches at rest without force: the standard key-off scene with
+/// snubbers, its rotors and torques taken away and every gap zero, stays at rest to rounding
+/// (transmitted RMS below 1e-9 m/s^2) and makes no contact. Without the rounding margin of
+/// the contact module the stops closed and opened on the rounding of the rest compression
+/// (41 contacts in 0.5 s on one mount).
+#[test]
+fn a_stop_with_no_gap_rests_without_contacts() {
+    let dir = tempdir();
+    let base = common::root().join("scenes/snubbers/standard-periodic-keyoff-snubbers.json");
+    let mut scene: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&base).expect("scene")).expect("JSON");
+    let mount = common::root().join("scenes/mounts/fig10-material.json");
+    scene["rotors"] = serde_json::json!([]);
+    scene["torques"] = serde_json::json!([]);
+    scene["speed"] = serde_json::json!({ "constant_rpm": 0.0 });
+    scene["time"]["duration_s"] = serde_json::json!(0.5);
+    for m in scene["mounts"].as_array_mut().expect("mounts") {
+        m["mount_file"] = serde_json::Value::String(mount.display().to_string());
+        m["snubber"]["compression_gap_m"] = serde_json::json!(0.0);
+        m["snubber"]["rebound_gap_m"] = serde_json::json!(0.0);
+    }
+    let path = common::write(&dir, "no-gap.json", &scene.to_string());
+    let out = common::mountsim(&["run", path.to_str().expect("utf-8"), "--json", "--quiet"]);
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let rms = summary["transmitted_rms_m_s2"].as_f64().expect("rms");
+    println!("zero gaps at rest: transmitted RMS {rms:.3e} m/s^2");
+    assert!(rms < 1e-9, "{summary}");
+    for s in summary["snubbers"].as_array().expect("snubbers") {
+        for side in ["compression", "rebound"] {
+            assert_eq!(s[side]["contacts"].as_u64(), Some(0), "{s}");
+        }
+    }
+}

@@ -53,8 +53,18 @@ fn index(side: ContactSide) -> usize {
 impl SnubberState {
     /// The snubber of mount `mount`, whose compression from its unloaded length is
     /// `rest_compression_m` at the static balance the run starts from. Its stops are open
-    /// there: the gaps are not negative.
-    pub fn new(mount: usize, snubber: Snubber, rest_compression_m: f64) -> Self {
+    /// there: the gaps are not negative. Each stop closes `rounding_m` beyond its gap: the
+    /// compression at rest is known to the rounding of the positions it is a difference of,
+    /// and a stop with no gap would otherwise close and open on that rounding, step after
+    /// step, with no force worth the name (41 contacts in 0.5 s on the standard scene at rest
+    /// with zero gaps). The caller gives some thousands of times the rounding of the positions,
+    /// far below any gap a mount has.
+    pub fn new(mount: usize, snubber: Snubber, rest_compression_m: f64, rounding_m: f64) -> Self {
+        let snubber = Snubber {
+            compression_gap_m: snubber.compression_gap_m.map(|g| g + rounding_m),
+            rebound_gap_m: snubber.rebound_gap_m.map(|g| g + rounding_m),
+            ..snubber
+        };
         SnubberState {
             mount,
             snubber,

@@ -234,8 +234,12 @@ impl<'m> Simulation<'m> {
                 .zip(&rest.chains_m)
                 .enumerate()
                 .filter_map(|(i, (m, u))| {
+                    // The compression is a difference of positions of this size: some
+                    // thousands of times their rounding (contact module).
+                    let size_m = model.engine.world_point(&m.engine_point_m).norm()
+                        + model.receiver_world_point(m).norm();
                     m.snubber
-                        .map(|s| SnubberState::new(i, s, u[0] - u[u.len() - 1]))
+                        .map(|s| SnubberState::new(i, s, u[0] - u[u.len() - 1], 1e-12 * size_m))
                 })
                 .collect(),
             references,
