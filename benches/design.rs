@@ -24,6 +24,13 @@ fn design(c: &mut Criterion) {
     group.bench_function("evaluate one candidate", |b| {
         b.iter(|| evaluate_point(&problem, String::new(), x.clone(), true))
     });
+    // The same candidate with its chains lumped by the rule for 2 kHz instead of the spec's
+    // 600 Hz (docs/physics.md section 3: about 3.3 times the elements).
+    let mut at_2_khz = problem.clone();
+    at_2_khz.lumping_f_max_hz = 2000.0;
+    group.bench_function("evaluate one candidate, lumped for 2 kHz", |b| {
+        b.iter(|| evaluate_point(&at_2_khz, String::new(), x.clone(), true))
+    });
     let mount: MountFile =
         read_json(&root.join("scenes/mounts/designed-standard.json")).expect("the design");
     let (_, model) = model_with_mount(&problem, &mount).expect("a model");

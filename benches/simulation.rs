@@ -2,7 +2,8 @@
 //! (rapier bodies and symplectic chains, with the metrics recorded) and the steady solve, each
 //! for the viscous rubber and the viscoelastic one (five Maxwell branches per rubber
 //! element), side by side; and a whole 2 s key-off on the standard periodic scene with
-//! snubbers beside the same key-off without them.
+//! snubbers beside the same key-off without them; and the designed run-up scene lumped by
+//! the lumping rule beside the counts of the former rule.
 
 use std::path::Path;
 
@@ -93,6 +94,43 @@ fn simulation(c: &mut Criterion) {
                     &RunOptions::default(),
                     &mut || serde_json::Value::Null,
                 )
+                .expect("runs");
+                std::hint::black_box(metrics.summary())
+            })
+        });
+    }
+    group.finish();
+
+    // The lumping rule's cost: the designed run-up scene as shipped, its mounts lumped by the
+    // rule for 600 Hz (rubber in 49 elements, docs/physics.md section 3), beside the same
+    // scene with the counts the former rule (16 elements per wavelength) gave for 2 kHz
+    // (rubber in 45), 0.2 simulated seconds each from its start.
+    let path = Path::new("scenes/standard-designed-runup.json");
+    let text = std::fs::read_to_string(path).expect("shipped scene");
+    let shipped: serde_json::Value = serde_json::from_str(&text).expect("JSON");
+    let mut former = shipped.clone();
+    for m in former["mounts"].as_array_mut().expect("mounts") {
+        m["lumping"] = serde_json::json!({ "cell": ["rigid", 45] });
+    }
+    let mut group = c.benchmark_group("lumping");
+    group.sample_size(10);
+    group.throughput(Throughput::Elements(10_000));
+    for (name, value) in [
+        ("designed_runup_rule_600hz_0.2s", &shipped),
+        ("designed_runup_former_rule_2khz_0.2s", &former),
+    ] {
+        let file: mountsim::scene::SceneFile =
+            serde_json::from_value(value.clone()).expect("scene parses");
+        let model = mountsim::model::Model::from_scene(&file, path)
+            .expect("valid scene")
+            .with_duration(0.2, 0.1);
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                let mut metrics = MetricsRecorder::new(model.time.metrics_from_s, vec![]);
+                let mut recorders: Vec<&mut dyn Recorder> = vec![&mut metrics];
+                sim::run(&model, &mut recorders, &RunOptions::default(), &mut || {
+                    serde_json::Value::Null
+                })
                 .expect("runs");
                 std::hint::black_box(metrics.summary())
             })

@@ -49,7 +49,17 @@ fn bands_json_has_points_and_edges_of_the_library() {
         assert!(b["max_alpha"].as_f64().expect("max_alpha") > 0.0);
     }
     let lumped = &v["lumped"];
-    assert_eq!(lumped["element_counts"][0], "rigid");
+    // The counts the library's rule gives for 2 kHz (the aluminium in elements there: its
+    // rigid-mass error exceeds the rule's budget; tests/lumped_chain.rs).
+    let rule = mountsim::mount::MountLumping::automatic(
+        &mount,
+        &mountsim::mount::LumpingRule::for_f_max(2000.0),
+    );
+    let counts: Vec<String> = rule.cell.iter().map(|l| l.to_string()).collect();
+    assert_eq!(
+        lumped["element_counts"],
+        serde_json::to_value(&counts).expect("JSON")
+    );
     assert_eq!(lumped["points"].as_array().map(Vec::len), Some(301));
     assert!(!lumped["stop_bands"]
         .as_array()

@@ -94,18 +94,151 @@ fn chain_keeps_total_mass_and_static_stiffness_exactly() {
             let dm = (chain.mass_kg() - mount.mass_kg()).abs() / mount.mass_kg();
             let dk = (chain.static_stiffness_n_m() - mount.static_stiffness_n_m()).abs()
                 / mount.static_stiffness_n_m();
+            // Exact up to the rounding of a sum of n terms, at most (n - 1) u relative.
+            let rounding = chain.node_masses_kg().len() as f64 * f64::EPSILON;
             assert!(
-                dm < 1e-13 && dk < 1e-13,
+                dm <= rounding && dk <= rounding,
                 "{name} at {f_max} Hz: mass error {dm}, stiffness error {dk}"
             );
         }
     }
-    // The aluminium of the material mount is a rigid mass at 2 kHz (its first internal
-    // resonance is ~126 kHz), the rubber is cut into elements.
-    let lumping =
-        MountLumping::automatic(&shipped("fig10-material"), &LumpingRule::for_f_max(2_000.0));
-    assert_eq!(lumping.cell[0], SegmentLumping::Rigid);
-    assert!(matches!(lumping.cell[1], SegmentLumping::Elements(n) if n >= 8));
+    // The rule's rigid criterion against its closed form: the aluminium of the material
+    // mount (kappa L = 2 pi f L / c) is a rigid mass when (kappa L)^2 / 6 is within the
+    // budget (eps / 2) eta / N = 1e-4 (eta 0.1, 5 cells): at 600 Hz (3.7e-5), not at 2 kHz
+    // (4.1e-4), where it is cut into the fewest elements with (kappa h)^2 / 24 within it.
+    let mount = shipped("fig10-material");
+    let aluminium = &mount.cell()[0];
+    let rubber = &mount.cell()[1];
+    let kappa_l =
+        |s: &Segment, f: f64| std::f64::consts::TAU * f * s.length_m / s.material.wave_speed_m_s();
+    let budget = 0.5 * 0.01 * 0.1 / 5.0;
+    assert!((LumpingRule::for_f_max(600.0).dispersion_budget(&mount) / budget - 1.0).abs() < 1e-3);
+    for f_max in [600.0, 2_000.0] {
+        let lumping = MountLumping::automatic(&mount, &LumpingRule::for_f_max(f_max));
+        let expect = |s: &Segment| {
+            let kl = kappa_l(s, f_max);
+            if kl * kl / 6.0 <= budget {
+                SegmentLumping::Rigid
+            } else {
+                SegmentLumping::Elements((kl / (24.0 * budget).sqrt()).ceil() as usize)
+            }
+        };
+        assert_eq!(
+            lumping.cell,
+            vec![expect(aluminium), expect(rubber)],
+            "{f_max} Hz"
+        );
+    }
+    assert_eq!(
+        MountLumping::automatic(&mount, &LumpingRule::for_f_max(600.0)).cell[0],
+        SegmentLumping::Rigid
+    );
+    assert!(matches!(
+        MountLumping::automatic(&mount, &LumpingRule::for_f_max(2_000.0)).cell[0],
+        SegmentLumping::Elements(_)
+    ));
+}
+
+/// Every mount file in scenes/mounts/.
+fn every_shipped_mount() -> Vec<(String, Mount)> {
+    let mut names: Vec<String> = std::fs::read_dir("scenes/mounts")
+        .expect("scenes/mounts")
+        .filter_map(|e| {
+            let p = e.expect("entry").path();
+            (p.extension()? == "json").then(|| p.file_stem()?.to_str().map(String::from))?
+        })
+        .collect();
+    names.sort();
+    names
+        .into_iter()
+        .map(|n| (n.clone(), shipped(&n)))
+        .collect()
+}
+
+/// The free-end acceleration transmissibility magnitude `|T| = |1 / T22|` of a transfer
+/// matrix.
+fn free_end_tr(t: &mountsim::tmm::TransferMatrix, w: f64) -> f64 {
+    transmissibility(t, TransmissibilityKind::Acceleration, EndCondition::Free, w).norm()
+}
+
+/// The lumping rule's promise (docs/physics.md section 3), for every shipped mount
+/// (hysteretic and viscoelastic rubber, each with its own `E*(omega)`, periodic with 2 to 5
+/// cells, plain, geometric, aluminium, the designed one), for f_max = 600 Hz (the highest
+/// order frequency of the standard scenes) and 2 kHz, against the continuum transfer matrix:
+/// - the band edges of the undamped cell below f_max within 1 %;
+/// - the free-end acceleration transmissibility of the whole mount, as the relative error
+///   of its magnitude `| |T_chain| - |T| | / |T|`, within 1 % at 1000 frequencies in every
+///   band between the edges (and at the edges) from 1 Hz to f_max. There is no floor deep
+///   in a stop band: -60 dB must be met to 1 % of itself, as 0 dB.
+#[test]
+fn every_shipped_mount_lumped_by_the_rule_meets_one_percent_below_f_max() {
+    let mut report = Vec::new();
+    for (name, mount) in every_shipped_mount() {
+        for f_max in [600.0, 2_000.0] {
+            let lumping = MountLumping::automatic(&mount, &LumpingRule::for_f_max(f_max));
+            let cell = LumpedChain::of_cell(&mount, &lumping).expect("valid lumping");
+            let chain = LumpedChain::of_mount(&mount, &lumping).expect("valid lumping");
+            let exact = edges_below(
+                &stop_bands(&mount.continuum_cell(Damping::None), 1.0, f_max),
+                f_max,
+            );
+            let approx = edges_below(
+                &stop_bands(&cell.as_cell(Damping::None), 1.0, 1.3 * f_max),
+                1.3 * f_max,
+            );
+            assert!(
+                approx.len() >= exact.len(),
+                "{name} at {f_max} Hz: lumped edges {approx:?}, continuum {exact:?}"
+            );
+            let edge_error = exact
+                .iter()
+                .zip(&approx)
+                .map(|(e, a)| ((a - e) / e).abs())
+                .fold(0.0, f64::max);
+            let mut bounds = vec![1.0];
+            bounds.extend(&exact);
+            bounds.push(f_max);
+            let mut per_band = Vec::new();
+            for b in bounds.windows(2) {
+                let mut worst = (0.0f64, 0.0, 0.0);
+                for i in 0..=1000 {
+                    let f = b[0] + (b[1] - b[0]) * i as f64 / 1000.0;
+                    let w = omega_rad_s(f);
+                    let c = free_end_tr(&mount.transfer_matrix(w, Damping::Hysteretic), w);
+                    let l = free_end_tr(&chain.transfer_matrix(w, Damping::Hysteretic), w);
+                    let e = (l - c).abs() / c;
+                    if e > worst.0 {
+                        worst = (e, f, 20.0 * c.log10());
+                    }
+                }
+                assert!(
+                    worst.0 < 0.01,
+                    "{name} at f_max {f_max} Hz: |T| off by {:.3e} at {:.1} Hz ({:.1} dB), band {:.0}-{:.0} Hz",
+                    worst.0,
+                    worst.1,
+                    worst.2,
+                    b[0],
+                    b[1]
+                );
+                per_band.push(format!(
+                    "{:.0}-{:.0} Hz {:.2e} (at {:.0} Hz, {:.0} dB)",
+                    b[0], b[1], worst.0, worst.1, worst.2
+                ));
+            }
+            assert!(
+                edge_error < 0.01,
+                "{name} at {f_max} Hz: edges off by {edge_error}"
+            );
+            let counts: Vec<String> = lumping.cell.iter().map(|l| l.to_string()).collect();
+            report.push(format!(
+                "{name}, f_max {f_max} Hz: cell [{}], {} nodes, edges {edge_error:.2e}; |T| per band: {}",
+                counts.join(", "),
+                chain.node_masses_kg().len(),
+                per_band.join("; ")
+            ));
+        }
+    }
+    eprintln!("{}", report.join("\n"));
 }
 
 #[test]

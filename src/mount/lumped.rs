@@ -3,18 +3,42 @@
 //! # Derivation
 //!
 //! A rod element of length `h`, stiffness `k = E A / h` and mass `m = rho A h` is lumped as
-//! `m/2 - spring k - m/2`, with the transfer matrix `T_e = M(m/2) S(k) M(m/2)`. Expanding in
-//! `kh` (here `k` the wave number), `T_e` agrees with the continuum `T_s` of the element to
-//! first order and the error of the product of `n` elements falls as `(kh)^2`: a chain of
-//! such elements has the dispersion `omega = 2 sqrt(k/m) sin(kappa h / 2)`, so its phase
-//! error at wave number `kappa` is about `(kappa h)^2 / 24`. With `p` elements per
-//! wavelength at `f_max`, `kappa h = 2 pi / p`: `p = 16` keeps the frequency error under
-//! 0.7 % at `f_max` and smaller below it.
+//! `m/2 - spring k - m/2`, with the transfer matrix `T_e = M(m/2) S(k) M(m/2)`. A chain of
+//! such elements has the dispersion `omega = 2 sqrt(k/m) sin(kappa h / 2)`: at a given
+//! frequency its wave number is too large by the relative amount `(kappa h)^2 / 24` (the
+//! element's *dispersion error*), and every resonance and band edge it carries is too low by
+//! as much. With nearest-neighbour springs and node masses only, the order cannot be raised:
+//! the interior masses and stiffnesses are fixed by keeping the total mass and the static
+//! stiffness exact. So the rule chooses `h` from an error budget instead of a fixed number of
+//! elements per wavelength (docs/physics.md section 3):
 //!
-//! A segment whose first internal resonance `c / (2 L)` lies far above `f_max` (by
-//! [`LumpingRule::rigid_factor`]) moves as one body below `f_max`: it is lumped as one rigid
-//! mass `M(rho A L)`. Its (tiny) compliance `L / (E A)` is not lost: the compliances of all
-//! the chain's springs are scaled by one common factor so that the chain's static compliance
+//! - **The target.** The free-end acceleration transmissibility of the whole mount, as the
+//!   relative error of its magnitude, within `epsilon`
+//!   ([`LumpingRule::transmissibility_tolerance`], 1 %) at every frequency below `f_max`,
+//!   deep stop bands included (no floor).
+//! - **From frequency to transmissibility.** A relative frequency error `delta` moves `|T|`
+//!   by about `delta / eta` on the flank of a resonance of loss factor `eta` (the largest
+//!   slope of `1 / |1 - x^2 + i eta|` in `ln x` is `1 / eta`), and in a stop band each of the
+//!   `N` cells adds its error of the attenuation, so `|T|` moves by up to `A delta` with
+//!   `A = N / eta`. `eta` is the mount's compliance-weighted loss factor
+//!   ([`mount_loss_factor`]): the loss factor of its quasi-static deformation. The measured
+//!   `A` of the shipped mounts is 0.7 to 0.95 of `N / eta`.
+//! - **The budget.** Half of `epsilon` goes to the elements' dispersion, half to rigid lumps:
+//!   every element and every rigid lump may make `delta = (epsilon / 2) eta / N` at `f_max`
+//!   ([`LumpingRule::dispersion_budget`]; `N` counts the cells, plus one for end segments).
+//!   A segment gets the fewest elements with `(kappa h)^2 / 24 <= delta`,
+//!   `n = ceil(kappa L / sqrt(24 delta))`, `kappa = 2 pi f_max / c` with the relaxed
+//!   modulus of a viscoelastic material (its lowest, so its shortest wavelength).
+//! - **Rigid lumps.** One rigid mass `M(rho A L)` stands for a segment's
+//!   `[[cos kappa L, ..], [E A kappa sin kappa L, ..]]`, whose inertia term is
+//!   `omega^2 rho A L (1 - (kappa L)^2 / 6)`: a segment is lumped rigid when
+//!   `(kappa L)^2 / 6 <= delta` at `f_max`, the same budget. So the aluminium of the
+//!   material mount is rigid for `f_max` 600 Hz and cut into elements at 2 kHz.
+//! - **An undamped mount** (`eta = 0`) has infinite `|T|` at its resonances, so no relative
+//!   bound on `|T|` exists; the rule then only promises the band edges, `delta = epsilon / 2`.
+//!
+//! A rigid segment's (tiny) compliance `L / (E A)` is not lost: the compliances of all the
+//! chain's springs are scaled by one common factor so that the chain's static compliance
 //! equals the mount's, `sum 1/k_i = sum L/(E A)`. Total mass and static stiffness are
 //! therefore kept exactly.
 //!
@@ -52,42 +76,90 @@ impl std::fmt::Display for SegmentLumping {
     }
 }
 
-/// The automatic choice of element counts for a target frequency.
+/// The automatic choice of element counts for a target frequency, from an error budget on
+/// the transmissibility (see the module doc and docs/physics.md section 3).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LumpingRule {
     /// The frequency up to which the chain must reproduce the continuum, Hz.
     pub f_max_hz: f64,
-    /// Elements per wavelength at `f_max_hz`. Default 16 (frequency error < 0.7 % at
-    /// `f_max_hz`).
-    pub elements_per_wavelength: f64,
-    /// A segment is lumped rigid when its first internal resonance `c / (2L)` is at least
-    /// this many times `f_max_hz`. Default 10.
-    pub rigid_factor: f64,
+    /// The relative error of the transmissibility magnitude allowed below `f_max_hz`.
+    /// Default 0.01.
+    pub transmissibility_tolerance: f64,
 }
 
 impl LumpingRule {
-    /// The default rule for `f_max_hz`.
+    /// The default rule for `f_max_hz`: 1 % on the transmissibility.
     pub fn for_f_max(f_max_hz: f64) -> Self {
         LumpingRule {
             f_max_hz,
-            elements_per_wavelength: 16.0,
-            rigid_factor: 10.0,
+            transmissibility_tolerance: 0.01,
         }
     }
 
-    /// The lumping of one segment under this rule.
-    pub fn lump(&self, segment: &Segment) -> SegmentLumping {
-        if segment.first_resonance_hz() >= self.rigid_factor * self.f_max_hz {
+    /// The relative frequency error each element (and each rigid lump) of `mount` may make at
+    /// `f_max_hz`: `delta = (epsilon / 2) eta / N` for a damped mount, `epsilon / 2` for an
+    /// undamped one (whose only promise is the band edges), with `eta` the mount's
+    /// compliance-weighted loss factor ([`mount_loss_factor`]) and `N` the number of cells
+    /// (plus one for any end segments).
+    pub fn dispersion_budget(&self, mount: &Mount) -> f64 {
+        let half = 0.5 * self.transmissibility_tolerance;
+        let eta = mount_loss_factor(mount);
+        if eta > 0.0 {
+            let n = mount.cells() as f64
+                + if mount.engine_end().is_empty() && mount.receiver_end().is_empty() {
+                    0.0
+                } else {
+                    1.0
+                };
+            half * eta.min(1.0) / n
+        } else {
+            half
+        }
+    }
+
+    /// The lumping of one segment under this rule, for the budget `delta`
+    /// ([`LumpingRule::dispersion_budget`]): rigid when a rigid mass's error
+    /// `(kappa L)^2 / 6` at `f_max_hz` is within `delta`, else the fewest elements whose
+    /// dispersion error `(kappa h)^2 / 24` is within it.
+    pub fn lump(&self, segment: &Segment, delta: f64) -> SegmentLumping {
+        let kappa_l = self.phase_at_f_max(segment);
+        if kappa_l * kappa_l / 6.0 <= delta {
             SegmentLumping::Rigid
         } else {
-            SegmentLumping::Elements(self.element_count(segment))
+            SegmentLumping::Elements(self.element_count(segment, delta))
         }
     }
 
-    fn element_count(&self, segment: &Segment) -> usize {
-        let wavelength_m = segment.material.wave_speed_m_s() / self.f_max_hz;
-        ((self.elements_per_wavelength * segment.length_m / wavelength_m).ceil() as usize).max(1)
+    /// `kappa L` at `f_max_hz`, with the wave speed of the (relaxed) modulus: the lowest
+    /// storage modulus of a viscoelastic material, so the shortest wavelength.
+    fn phase_at_f_max(&self, segment: &Segment) -> f64 {
+        std::f64::consts::TAU * self.f_max_hz * segment.length_m / segment.material.wave_speed_m_s()
     }
+
+    fn element_count(&self, segment: &Segment, delta: f64) -> usize {
+        let n = self.phase_at_f_max(segment) / (24.0 * delta).sqrt();
+        // `as` saturates, so an absurd count is usize::MAX rather than a wrap.
+        (n.ceil() as usize).max(1)
+    }
+}
+
+/// The loss factor of a mount's quasi-static deformation: each segment's nominal loss factor
+/// weighted by its share of the static compliance `L / (E A)` (the share of the strain
+/// energy it stores under a force through the mount), cells counted `N` times.
+pub fn mount_loss_factor(mount: &Mount) -> f64 {
+    let (mut weighted, mut total) = (0.0, 0.0);
+    for (segments, repeat) in [
+        (mount.engine_end(), 1.0),
+        (mount.cell(), mount.cells() as f64),
+        (mount.receiver_end(), 1.0),
+    ] {
+        for s in segments {
+            let c = repeat / s.static_stiffness_n_m();
+            weighted += s.material.loss_factor * c;
+            total += c;
+        }
+    }
+    weighted / total
 }
 
 /// The lumping of every segment of a mount: one entry per segment of the engine end, the
@@ -124,7 +196,8 @@ impl MountLumping {
     /// rigid (no spring at all), the segment with the lowest internal resonance gets
     /// elements instead, since a mount must have a spring.
     pub fn automatic(mount: &Mount, rule: &LumpingRule) -> Self {
-        let lump = |segments: &[Segment]| segments.iter().map(|s| rule.lump(s)).collect();
+        let delta = rule.dispersion_budget(mount);
+        let lump = |segments: &[Segment]| segments.iter().map(|s| rule.lump(s, delta)).collect();
         let mut lumping = MountLumping {
             engine_end: lump(mount.engine_end()),
             cell: lump(mount.cell()),
@@ -146,7 +219,7 @@ impl MountLumping {
                         .total_cmp(&b.1.first_resonance_hz())
                 })
                 .expect("a mount's cell is never empty");
-            lumping.cell[softest] = SegmentLumping::Elements(rule.element_count(segment));
+            lumping.cell[softest] = SegmentLumping::Elements(rule.element_count(segment, delta));
         }
         lumping
     }

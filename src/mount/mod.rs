@@ -10,7 +10,10 @@
 mod lumped;
 mod snubber;
 
-pub use lumped::{ChainSpring, LumpedCell, LumpedChain, LumpingRule, MountLumping, SegmentLumping};
+pub use lumped::{
+    mount_loss_factor, ChainSpring, LumpedCell, LumpedChain, LumpingRule, MountLumping,
+    SegmentLumping,
+};
 pub use snubber::{hunt_crossley_restitution, ContactSide, Snubber, SnubberContact};
 
 use crate::tmm::{point_mass, Damping, PeriodicCell, PreparedSegment, Segment, TransferMatrix};
