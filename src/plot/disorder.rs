@@ -4,7 +4,7 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::{err, render, PlotError, PlotResult};
+use super::{err, legend, render, titled_page, Frame, PlotError, PlotResult};
 use crate::disorder::EnsemblePoint;
 use std::path::Path;
 
@@ -38,8 +38,7 @@ where
         return Err(PlotError::Empty);
     };
     let (f_lo, f_hi) = (first.frequency_hz, last.frequency_hz);
-    root.fill(&WHITE).map_err(err)?;
-    let root = root.titled(title, ("sans-serif", 24)).map_err(err)?;
+    let root = titled_page(root, title)?;
     let (upper, lower) = root.split_vertically(root.dim_in_pixel().1 * 55 / 100);
     let blue = RGBColor(31, 119, 180);
     let red = RGBColor(214, 39, 40);
@@ -57,18 +56,11 @@ where
     let y_max = values().fold(f64::NEG_INFINITY, f64::max).max(0.0) + 5.0;
     let y_min = values().fold(f64::INFINITY, f64::min).max(y_max - 300.0) - 5.0;
     let clip = |v: f64| v.clamp(y_min, y_max);
-    let mut chart = ChartBuilder::on(&upper)
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
-        .build_cartesian_2d(f_lo..f_hi, y_min..y_max)
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc("frequency (Hz)")
-        .y_desc("transmissibility (dB)")
-        .draw()
-        .map_err(err)?;
+    let mut chart = Frame::new("frequency (Hz)", "transmissibility (dB)", 70).chart(
+        &upper,
+        f_lo..f_hi,
+        y_min..y_max,
+    )?;
     chart
         .draw_series(
             stop_bands
@@ -127,13 +119,7 @@ where
         .map_err(err)?
         .label("periodic")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::LowerLeft)
-        .draw()
-        .map_err(err)?;
+    legend(&mut chart, SeriesLabelPosition::LowerLeft)?;
 
     // Localisation factor and attenuation, Np per cell, logarithmic.
     let positive = || {
@@ -149,19 +135,9 @@ where
         .min(hi / 10.0)
         * 0.5;
     let floor = |v: f64| if v.is_finite() { v.clamp(lo, hi) } else { lo };
-    let mut chart = ChartBuilder::on(&lower)
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
-        .build_cartesian_2d(f_lo..f_hi, (lo..hi).log_scale())
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc("frequency (Hz)")
-        .y_desc("Np per cell")
-        .y_label_formatter(&|v| format!("{v:.0e}"))
-        .draw()
-        .map_err(err)?;
+    let mut chart = Frame::new("frequency (Hz)", "Np per cell", 70)
+        .exponent_y_labels()
+        .chart(&lower, f_lo..f_hi, (lo..hi).log_scale())?;
     chart
         .draw_series(
             stop_bands
@@ -189,12 +165,6 @@ where
         .map_err(err)?
         .label("localisation factor gamma")
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], red.stroke_width(2)));
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::LowerRight)
-        .draw()
-        .map_err(err)?;
+    legend(&mut chart, SeriesLabelPosition::LowerRight)?;
     root.present().map_err(err)
 }

@@ -17,7 +17,8 @@ pub use time::{time_panels, TimePanel, TimeSeries};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use plotters::coord::Shift;
+use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
+use plotters::coord::{CoordTranslate, Shift};
 use plotters::prelude::*;
 
 /// One band structure to draw.
@@ -118,6 +119,146 @@ fn err<E: std::fmt::Display>(e: E) -> PlotError {
     PlotError::Backend(e.to_string())
 }
 
+/// A page: `root` filled white, with `title` above what is drawn below it.
+fn titled_page<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    title: &str,
+) -> Result<DrawingArea<DB, Shift>, PlotError>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(err)?;
+    root.titled(title, ("sans-serif", 24)).map_err(err)
+}
+
+/// How one chart is framed: its axis titles, the room for its y labels and an optional
+/// caption above it. Every chart has a margin of 12 pixels and 40 for the x labels.
+struct Frame<'t> {
+    x_desc: &'t str,
+    y_desc: &'t str,
+    y_label_area: u32,
+    /// The caption and its font size.
+    caption: Option<(&'t str, u32)>,
+    /// The y labels as powers of ten (`1e5`), for a logarithmic axis.
+    exponent_y_labels: bool,
+}
+
+impl<'t> Frame<'t> {
+    /// A frame without a caption, the y labels as the axis writes them.
+    fn new(x_desc: &'t str, y_desc: &'t str, y_label_area: u32) -> Self {
+        Frame {
+            x_desc,
+            y_desc,
+            y_label_area,
+            caption: None,
+            exponent_y_labels: false,
+        }
+    }
+
+    /// The same frame with `caption` above it in `size` points.
+    fn caption(self, caption: &'t str, size: u32) -> Self {
+        Frame {
+            caption: Some((caption, size)),
+            ..self
+        }
+    }
+
+    /// The same frame with the y labels as powers of ten.
+    fn exponent_y_labels(self) -> Self {
+        Frame {
+            exponent_y_labels: true,
+            ..self
+        }
+    }
+
+    /// A chart on `area` over `x` by `y`, its mesh and axis titles drawn.
+    #[allow(clippy::type_complexity)]
+    fn chart<'a, DB, X, Y>(
+        &self,
+        area: &'a DrawingArea<DB, Shift>,
+        x: X,
+        y: Y,
+    ) -> Result<ChartContext<'a, DB, Cartesian2d<X::CoordDescType, Y::CoordDescType>>, PlotError>
+    where
+        DB: DrawingBackend,
+        DB::ErrorType: 'static,
+        X: AsRangedCoord<Value = f64>,
+        Y: AsRangedCoord<Value = f64>,
+        X::CoordDescType: ValueFormatter<f64>,
+        Y::CoordDescType: ValueFormatter<f64>,
+    {
+        let mut builder = ChartBuilder::on(area);
+        builder
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(self.y_label_area);
+        if let Some((caption, size)) = self.caption {
+            builder.caption(caption, ("sans-serif", size));
+        }
+        let mut chart = builder.build_cartesian_2d(x, y).map_err(err)?;
+        let exponent = |v: &f64| format!("{v:.0e}");
+        let mut mesh = chart.configure_mesh();
+        mesh.x_desc(self.x_desc).y_desc(self.y_desc);
+        if self.exponent_y_labels {
+            mesh.y_label_formatter(&exponent);
+        }
+        mesh.draw().map_err(err)?;
+        Ok(chart)
+    }
+}
+
+/// The chart's legend at `position`, on a translucent white box with a black border.
+fn legend<'a, DB, CT>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+) -> PlotResult
+where
+    DB: DrawingBackend + 'a,
+    DB::ErrorType: 'static,
+    CT: CoordTranslate,
+{
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(position)
+        .draw()
+        .map_err(err)
+}
+
+/// `data` as a line in `color`, 2 pixels wide, dashed (8 on, 5 off) if `dashed`, labelled
+/// in the legend by a short line if `label`.
+fn draw_curve<DB, X, Y>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
+    data: Vec<(f64, f64)>,
+    color: RGBColor,
+    dashed: bool,
+    label: Option<&str>,
+) -> PlotResult
+where
+    DB: DrawingBackend,
+    DB::ErrorType: 'static,
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
+    let style = color.stroke_width(2);
+    let drawn = if dashed {
+        chart
+            .draw_series(DashedLineSeries::new(data, 8, 5, style))
+            .map_err(err)?
+    } else {
+        chart
+            .draw_series(LineSeries::new(data, style))
+            .map_err(err)?
+    };
+    if let Some(label) = label {
+        drawn.label(label).legend(move |(x, y)| {
+            PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+        });
+    }
+    Ok(())
+}
+
 const COLORS: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
@@ -150,13 +291,7 @@ fn draw_bands<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    root.fill(&WHITE).map_err(err)?;
-    let root = root
-        .titled(
-            &format!("{title}: propagation constant per cell"),
-            ("sans-serif", 24),
-        )
-        .map_err(err)?;
+    let root = titled_page(root, &format!("{title}: propagation constant per cell"))?;
     let (upper, lower) = root.split_vertically(root.dim_in_pixel().1 / 2);
     let Some(first) = series.first() else {
         return Err(PlotError::Empty);
@@ -179,18 +314,8 @@ where
             "beta (rad per cell)",
         ),
     ] {
-        let mut chart = ChartBuilder::on(area)
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(70)
-            .build_cartesian_2d(f_lo..f_hi, 0.0..y_max)
-            .map_err(err)?;
-        chart
-            .configure_mesh()
-            .x_desc("frequency (Hz)")
-            .y_desc(y_label)
-            .draw()
-            .map_err(err)?;
+        let mut chart =
+            Frame::new("frequency (Hz)", y_label, 70).chart(area, f_lo..f_hi, 0.0..y_max)?;
         for (i, s) in series.iter().enumerate() {
             let color = COLORS[i % COLORS.len()];
             for b in &s.stop_bands {
@@ -207,24 +332,13 @@ where
             let data = s
                 .points
                 .iter()
-                .map(|p| (p.0, if panel == 0 { p.1 } else { p.2 }));
-            let drawn = chart
-                .draw_series(LineSeries::new(data, color.stroke_width(2)))
-                .map_err(err)?;
-            if panel == 0 {
-                drawn.label(s.label.clone()).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                });
-            }
+                .map(|p| (p.0, if panel == 0 { p.1 } else { p.2 }))
+                .collect();
+            let label = (panel == 0).then_some(s.label.as_str());
+            draw_curve(&mut chart, data, color, false, label)?;
         }
         if panel == 0 {
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .position(SeriesLabelPosition::UpperLeft)
-                .draw()
-                .map_err(err)?;
+            legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
         }
     }
     root.present().map_err(err)
@@ -281,43 +395,17 @@ where
     };
     let y_max = values().fold(f64::NEG_INFINITY, f64::max).max(0.0) + 5.0;
     let y_min = values().fold(f64::INFINITY, f64::min).max(y_max - 250.0) - 5.0;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 24))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
-        .build_cartesian_2d(f_lo..f_hi, y_min..y_max)
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc(x_label)
-        .y_desc(y_label)
-        .draw()
-        .map_err(err)?;
+    let mut chart = Frame::new(x_label, y_label, 70).caption(title, 24).chart(
+        &root,
+        f_lo..f_hi,
+        y_min..y_max,
+    )?;
     for (i, s) in series.iter().enumerate() {
         let color = COLORS[i % COLORS.len()];
         let data: Vec<(f64, f64)> = s.points.iter().map(|p| (p.0, p.1.max(y_min))).collect();
-        let style = color.stroke_width(2);
-        let drawn = if s.dashed {
-            chart
-                .draw_series(DashedLineSeries::new(data, 8, 5, style))
-                .map_err(err)?
-        } else {
-            chart
-                .draw_series(LineSeries::new(data, style))
-                .map_err(err)?
-        };
-        drawn.label(s.label.clone()).legend(move |(x, y)| {
-            PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-        });
+        draw_curve(&mut chart, data, color, s.dashed, Some(&s.label))?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::LowerLeft)
-        .draw()
-        .map_err(err)?;
+    legend(&mut chart, SeriesLabelPosition::LowerLeft)?;
     root.present().map_err(err)
 }
 
@@ -351,8 +439,7 @@ fn draw_stiffness<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    root.fill(&WHITE).map_err(err)?;
-    let root = root.titled(title, ("sans-serif", 24)).map_err(err)?;
+    let root = titled_page(root, title)?;
     let Some(first) = series.first() else {
         return Err(PlotError::Empty);
     };
@@ -374,71 +461,30 @@ where
         // Below 1e-8 of the largest value there is nothing to read (anti-resonances
         // of an undamped mount would pull the axis to zero).
         let k_min = finite(mag).fold(k_max, f64::min).max(k_max * 1e-8) * 0.5;
-        let mut chart = ChartBuilder::on(&panels[col])
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(80)
-            .caption(name, ("sans-serif", 18))
-            .build_cartesian_2d(f_lo..f_hi, (k_min..k_max).log_scale())
-            .map_err(err)?;
-        chart
-            .configure_mesh()
-            .x_desc("frequency (Hz)")
-            .y_desc(format!("|{}| (N/m)", &name[name.len() - 3..]))
-            .y_label_formatter(&|v| format!("{v:.0e}"))
-            .draw()
-            .map_err(err)?;
+        let symbol = &name[name.len() - 3..];
+        let magnitude = format!("|{symbol}| (N/m)");
+        let mut chart = Frame::new("frequency (Hz)", &magnitude, 80)
+            .caption(name, 18)
+            .exponent_y_labels()
+            .chart(&panels[col], f_lo..f_hi, (k_min..k_max).log_scale())?;
         for (i, s) in series.iter().enumerate() {
             let color = COLORS[i % COLORS.len()];
             let data: Vec<(f64, f64)> =
                 s.points.iter().map(|p| (p[0], p[mag].max(k_min))).collect();
-            let style = color.stroke_width(2);
-            let drawn = if s.dashed {
-                chart
-                    .draw_series(DashedLineSeries::new(data, 8, 5, style))
-                    .map_err(err)?
-            } else {
-                chart
-                    .draw_series(LineSeries::new(data, style))
-                    .map_err(err)?
-            };
-            drawn.label(s.label.clone()).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-            });
+            draw_curve(&mut chart, data, color, s.dashed, Some(&s.label))?;
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperLeft)
-            .draw()
-            .map_err(err)?;
+        legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
 
-        let mut chart = ChartBuilder::on(&panels[col + 2])
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(80)
-            .build_cartesian_2d(f_lo..f_hi, -185.0..185.0)
-            .map_err(err)?;
-        chart
-            .configure_mesh()
-            .x_desc("frequency (Hz)")
-            .y_desc(format!("loss angle of {} (deg)", &name[name.len() - 3..]))
-            .draw()
-            .map_err(err)?;
+        let angle = format!("loss angle of {symbol} (deg)");
+        let mut chart = Frame::new("frequency (Hz)", &angle, 80).chart(
+            &panels[col + 2],
+            f_lo..f_hi,
+            -185.0..185.0,
+        )?;
         for (i, s) in series.iter().enumerate() {
             let color = COLORS[i % COLORS.len()];
-            let style = color.stroke_width(2);
             for run in unwrapped_runs(s.points.iter().map(|p| (p[0], p[ang]))) {
-                if s.dashed {
-                    chart
-                        .draw_series(DashedLineSeries::new(run, 8, 5, style))
-                        .map_err(err)?;
-                } else {
-                    chart
-                        .draw_series(LineSeries::new(run, style))
-                        .map_err(err)?;
-                }
+                draw_curve(&mut chart, run, color, s.dashed, None)?;
             }
         }
     }

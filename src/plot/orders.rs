@@ -5,7 +5,10 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::{err, render, unwrapped_runs, PlotError, PlotResult, COLORS};
+use super::{
+    draw_curve, err, legend, render, titled_page, unwrapped_runs, Frame, PlotError, PlotResult,
+    COLORS,
+};
 use std::path::Path;
 
 /// One curve of an order cut.
@@ -49,8 +52,7 @@ fn draw<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    root.fill(&WHITE).map_err(err)?;
-    let root = root.titled(title, ("sans-serif", 24)).map_err(err)?;
+    let root = titled_page(root, title)?;
     if panels.is_empty() || panels.iter().all(|p| p.series.is_empty()) {
         return Err(PlotError::Empty);
     }
@@ -66,19 +68,10 @@ where
         let y_max = levels().fold(f64::NEG_INFINITY, f64::max) + 5.0;
         // Far below the top there is nothing to read (a cut deep in a stop band).
         let y_min = levels().fold(f64::INFINITY, f64::min).max(y_max - 120.0) - 5.0;
-        let mut chart = ChartBuilder::on(&areas[col])
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .caption(format!("order {}", panel.order), ("sans-serif", 20))
-            .build_cartesian_2d(r_lo..r_hi, y_min..y_max)
-            .map_err(err)?;
-        chart
-            .configure_mesh()
-            .x_desc("crank speed (rpm)")
-            .y_desc("level (dB re 1e-6 m/s^2)")
-            .draw()
-            .map_err(err)?;
+        let caption = format!("order {}", panel.order);
+        let mut chart = Frame::new("crank speed (rpm)", "level (dB re 1e-6 m/s^2)", 60)
+            .caption(&caption, 20)
+            .chart(&areas[col], r_lo..r_hi, y_min..y_max)?;
         for s in &panel.series {
             let color = COLORS[s.color % COLORS.len()];
             let style = color.stroke_width(2);
@@ -100,39 +93,17 @@ where
                     + PathElement::new(vec![(10 + gap, 0), (20, 0)], color.stroke_width(2))
             });
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::LowerRight)
-            .draw()
-            .map_err(err)?;
+        legend(&mut chart, SeriesLabelPosition::LowerRight)?;
 
-        let mut chart = ChartBuilder::on(&areas[panels.len() + col])
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d(r_lo..r_hi, -185.0..185.0)
-            .map_err(err)?;
-        chart
-            .configure_mesh()
-            .x_desc("crank speed (rpm)")
-            .y_desc("phase against n theta (deg)")
-            .draw()
-            .map_err(err)?;
+        let mut chart = Frame::new("crank speed (rpm)", "phase against n theta (deg)", 60).chart(
+            &areas[panels.len() + col],
+            r_lo..r_hi,
+            -185.0..185.0,
+        )?;
         for s in &panel.series {
             let color = COLORS[s.color % COLORS.len()];
-            let style = color.stroke_width(2);
             for run in unwrapped_runs(s.points.iter().map(|p| (p.0, p.2))) {
-                if s.dashed {
-                    chart
-                        .draw_series(DashedLineSeries::new(run, 8, 5, style))
-                        .map_err(err)?;
-                } else {
-                    chart
-                        .draw_series(LineSeries::new(run, style))
-                        .map_err(err)?;
-                }
+                draw_curve(&mut chart, run, color, s.dashed, None)?;
             }
         }
     }
