@@ -6,11 +6,16 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-# Plots need a TrueType font; Debian's DejaVu is the one looked for first.
-if [ ! -f /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf ] && [ -z "${MOUNTSIM_FONT:-}" ]; then
-  if command -v apt-get >/dev/null 2>&1; then
-    (apt-get update -qq && apt-get install -y -qq fonts-dejavu-core) >/dev/null 2>&1 || true
-  fi
+# Plots need a TrueType font. Unless MOUNTSIM_FONT names one, DejaVu Sans comes from the npm
+# registry into target/ (as the Foxglove schemas below do), so that the suite draws with the
+# same font on every machine and installs nothing outside the checkout.
+if [ -z "${MOUNTSIM_FONT:-}" ]; then
+  npm install --prefix target/fonts --no-audit --no-fund --silent dejavu-fonts-ttf@2.37.3
+  export MOUNTSIM_FONT="$PWD/target/fonts/node_modules/dejavu-fonts-ttf/ttf/DejaVuSans.ttf"
+fi
+if [ ! -f "$MOUNTSIM_FONT" ]; then
+  echo "tests/run.sh: MOUNTSIM_FONT ($MOUNTSIM_FONT) is not a file: the plots need a TrueType font" >&2
+  exit 1
 fi
 
 # The `fuzzing` feature adds the fuzz targets' entry points, which tests/fuzz_replay.rs
