@@ -178,3 +178,16 @@ fn a_sharded_placement_study_merges_into_the_unsharded_one() {
     let from_merged = design_json(&s, &["--candidates", merged.to_str().expect("utf-8")]);
     assert_eq!(from_merged["best"], unsharded["best"]);
 }
+
+/// The shipped placement spec reads, with its four variables, and its idle firing
+/// frequency is order 2 at 800 rpm.
+#[test]
+fn the_shipped_placement_spec_reads() {
+    let problem = mountsim::design::placement::read_placement_spec(
+        &root().join("scenes/design-standard-placement.json"),
+    )
+    .expect("the shipped spec");
+    assert_eq!(problem.dimensions(), 4);
+    let (f_hz, margin, _) = &problem.targets.away_from[0];
+    assert!((f_hz - 2.0 * 800.0 / 60.0).abs() < 1e-12 && *margin == 0.25);
+}

@@ -187,6 +187,8 @@ pub struct RollMode {
     pub tra_roll_share: f64,
     /// The share of its kinetic energy in the engine's rotation about x.
     pub roll_energy_share: f64,
+    /// The share of its kinetic energy in the receiver (zero for a fixed receiver).
+    pub receiver_energy_share: f64,
 }
 
 /// The engine's lateral-roll coupling: with the receiver held and the chains condensed
@@ -333,10 +335,11 @@ pub fn properties(
 ) -> std::result::Result<PlacementProperties, String> {
     let found = linear.modes_below(problem.modes_below_hz);
     let (axis, _) = scene_torque_axis(model);
-    let shares: Vec<[f64; 6]> = found
+    let all_shares: Vec<decoupling::EnergyShares> = found
         .iter()
-        .map(|m| decoupling::kinetic_energy_shares(linear, &m.2).engine)
+        .map(|m| decoupling::kinetic_energy_shares(linear, &m.2))
         .collect();
+    let shares: Vec<[f64; 6]> = all_shares.iter().map(|s| s.engine).collect();
     let tra: Vec<f64> = found
         .iter()
         .map(|m| decoupling::tra_roll_share(linear, &m.2, &axis))
@@ -363,6 +366,7 @@ pub fn properties(
         frequency_hz: found[r].0,
         tra_roll_share: tra[r],
         roll_energy_share: shares[r][3],
+        receiver_energy_share: all_shares[r].receiver_total(),
     };
     let q = reference.static_equilibrium().map_err(|e| e.to_string())?;
     let (mut deflection, mut strain, mut diameter) = (0.0f64, 0.0f64, 0.0f64);

@@ -403,13 +403,15 @@ fn explain(
         return out;
     };
     out.push(format!(
-        "roll mode: {:.3} Hz with {:.1} % pure TRA roll ({:.1} % in the roll coordinate) before, {:.3} Hz with {:.2} % ({:.2} %) after",
+        "roll mode: {:.3} Hz with {:.1} % pure TRA roll ({:.1} % in the roll coordinate, {:.1} % in the receiver) before, {:.3} Hz with {:.2} % ({:.2} %, {:.2} %) after",
         a.roll.frequency_hz,
         100.0 * a.roll.tra_roll_share,
         100.0 * a.roll.roll_energy_share,
+        100.0 * a.roll.receiver_energy_share,
         b.roll.frequency_hz,
         100.0 * b.roll.tra_roll_share,
-        100.0 * b.roll.roll_energy_share
+        100.0 * b.roll.roll_energy_share,
+        100.0 * b.roll.receiver_energy_share
     ));
     let modes: Vec<String> = a
         .modes
