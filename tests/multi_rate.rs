@@ -17,7 +17,7 @@ use serde_json::{json, Value};
 const CHAIN_STEP_S: f64 = 2e-5;
 
 /// The most chain steps per body step that keep every order within 0.5 %.
-const ALLOWED_RATIO: usize = 3;
+const ALLOWED_RATIO: usize = 5;
 
 fn scene(name: &str, dt_s: f64, record_rate_hz: f64) -> Model {
     let text = std::fs::read_to_string(format!("scenes/{name}.json")).expect("shipped scene");
@@ -58,8 +58,10 @@ fn worst_order_error(model: &Model) -> f64 {
 }
 
 /// Body steps of 2e-5, 4e-5, 5e-5 and 1e-4 s (1, 2, 3 and 5 chain steps of at most 2e-5 s)
-/// on the viscoelastic standard scenes at 3000 rpm: up to 3 chain steps per body step,
-/// every mount's order amplitudes stay within 0.5 % of the steady solve.
+/// on the viscoelastic standard scenes at 3000 rpm: up to 5 chain steps per body step,
+/// every mount's order amplitudes stay within 0.5 % of the steady solve (measured, periodic:
+/// 7.1e-4, 1.3e-3, 1.5e-3 and 4.4e-3; before the sub-steps were centred on the body
+/// instant, 7.1e-4, 2.2e-3, 3.6e-3 and 1.45e-2, and 3 was the most).
 #[test]
 fn multi_rate_stepping_keeps_the_orders_within_half_a_percent() {
     for name in ["standard-periodic-ve-3000rpm", "standard-plain-ve-3000rpm"] {

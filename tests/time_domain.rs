@@ -358,7 +358,9 @@ fn runs_are_deterministic() {
 /// The viscous standard run-ups from 1000 to 6000 rpm over 5 s (plain: the 3000 rpm scene run
 /// up; periodic: the shipped one) against the linear model's exact response to the same swept
 /// excitation (a direct frequency-domain solve, `tests/common/swept_response.rs`), in 500 rpm
-/// bands from 1500 rpm: within 1 % in every band. Against the steady solve averaged over each
+/// bands from 1500 rpm: within 1 % in every band, and sample by sample (the RMS of the
+/// difference over the reference's) within 1 % (measured: 0.17 % and 0.78 % at worst, both
+/// in the periodic mount's crossing bands). Against the steady solve averaged over each
 /// band's speeds, from 2000 rpm (t = 1 s, the start of the metric window, docs/physics.md
 /// section 5: before it the sudden start still rings in the lightly damped rigid-body modes,
 /// which the swept reference has and no steady solve can): within 1 % where the sweep is
@@ -407,6 +409,14 @@ fn run_up_matches_the_swept_response_in_rpm_bands() {
                 b.hi_rpm,
                 b.run_vs_reference()
             );
+            // Sample by sample (phases too, which the band RMS cannot see).
+            assert!(
+                b.difference() < 0.01,
+                "{name} {}-{} rpm: run minus swept response {:.4} of its RMS",
+                b.lo_rpm,
+                b.hi_rpm,
+                b.difference()
+            );
             let quasi_steady = match crossing {
                 Some((from, to)) => b.hi_rpm <= from || b.lo_rpm >= to,
                 None => true,
@@ -422,4 +432,59 @@ fn run_up_matches_the_swept_response_in_rpm_bands() {
             }
         }
     }
+}
+
+/// The start from rest of a lightly damped, sub-stepped scene (the fig8 geometric mounts, two
+/// chain sub-steps per body step) at a constant 3000 rpm against the linear model's exact
+/// response to the forces switched on at t = 0 (`tests/common/swept_response.rs`, sampled at
+/// the record rate): the transmitted RMS over 0.6-1.2 s, where the start-up still rings,
+/// within 1e-3 (measured 1.0e-4), and sample by sample within 2 % (measured 0.92 %). Before
+/// the chain's sub-steps were centred on the body instant, their forces led the bodies by
+/// half a sub-step, a dashpot that shortened the ringing: 1.3 % off in RMS here.
+#[test]
+fn start_up_from_rest_matches_the_linear_response() {
+    let mut v = scene_value("standard-fig8-3000rpm");
+    v["time"]["metrics_from_s"] = json!(0.0);
+    v["time"]["duration_s"] = json!(1.2);
+    let model = model_of(&v);
+    assert_eq!(model.time.chain_substeps, 2);
+    let m = run(&model);
+    let linear = LinearModel::assemble(&model);
+    let rotors = swept_response::scene_rotors(&v);
+    let rpm = v["speed"]["constant_rpm"]
+        .as_f64()
+        .expect("a constant speed");
+    let constant = swept_response::SceneRunUp {
+        start_rpm: rpm,
+        end_rpm: rpm,
+        start_s: 0.0,
+        end_s: 1.0,
+    };
+    let rate = model.time.record_rate_hz;
+    let reference = swept_response::swept_response(
+        &linear,
+        |t| swept_response::engine_force(&rotors, &constant, t),
+        1.2,
+        rate,
+        12.0,
+    );
+    let (mut run_ms, mut reference_ms, mut difference_ms) = (0.0, 0.0, 0.0);
+    for (k, &t) in m.times_s.iter().enumerate() {
+        if !(0.6..1.2).contains(&t) {
+            continue;
+        }
+        let j = (t * rate).round() as usize;
+        for (run_i, reference_i) in m.transmitted_m_s2.iter().zip(&reference.transmitted_m_s2) {
+            run_ms += run_i[k] * run_i[k];
+            reference_ms += reference_i[j] * reference_i[j];
+            difference_ms += (run_i[k] - reference_i[j]).powi(2);
+        }
+    }
+    let rms_error = (run_ms / reference_ms).sqrt() - 1.0;
+    let difference = (difference_ms / reference_ms).sqrt();
+    eprintln!("fig8 from rest, 0.6-1.2 s: RMS {rms_error:+.2e}, difference {difference:.2e}");
+    assert!(
+        rms_error.abs() < 1e-3 && difference < 0.02,
+        "{rms_error} {difference}"
+    );
 }

@@ -381,7 +381,9 @@ fn viscoelastic_time_domain_matches_steady_solve() {
 /// The shipped viscoelastic run-ups (1000 to 6000 rpm over 5 s) against the linear model's
 /// exact response to the same swept excitation (a direct frequency-domain solve that assumes
 /// no quasi-steadiness, `tests/common/swept_response.rs`), in 500 rpm bands from 1500 rpm:
-/// the run's transmitted RMS within 1 % of the swept reference's in every band. And against
+/// the run's transmitted RMS within 1 % of the swept reference's in every band, and the RMS
+/// of their sample-by-sample difference within 1 % of the reference's (measured: 0.064 % and
+/// 0.107 % at worst). And against
 /// the steady solve averaged over each band's speeds: within 1 % wherever the sweep is
 /// quasi-steady, i.e. everywhere for the plain mount; for the periodic one except the two
 /// bands where order 2 crosses the first surge mode (133 Hz at about 3990 rpm). There the
@@ -425,6 +427,14 @@ fn viscoelastic_run_up_matches_the_swept_response_in_rpm_bands() {
                 b.lo_rpm,
                 b.hi_rpm,
                 b.run_vs_reference()
+            );
+            // Sample by sample (phases too, which the band RMS cannot see).
+            assert!(
+                b.difference() < 0.01,
+                "{name} {}-{} rpm: run minus swept response {:.4} of its RMS",
+                b.lo_rpm,
+                b.hi_rpm,
+                b.difference()
             );
             // The steady comparison, from 2000 rpm (t = 1 s): before it the sudden start
             // still rings in the lightly damped rigid-body modes, which the swept reference
@@ -530,6 +540,110 @@ fn viscoelastic_slow_run_up_converges_to_steady() {
         "the 5 s sweep departs from steady at the crossing"
     );
     assert!(slow < 0.01 && slow < fast / 5.0, "{worst_by_duration:?}");
+}
+
+/// The swept reference is converged and would catch an error: on the viscoelastic periodic
+/// run-up, doubling its zero padding (40 to 80 s) or its sample rate (2.5 to 5 kHz) moves no
+/// band from 1500 rpm by more than 1e-8 (padding; measured 3.8e-10) or 1e-4 (rate; 1.8e-5),
+/// while a reference with
+/// the order-1 unbalance turning the wrong way, or with rubber whose Maxwell branches are
+/// 5 % stiffer, misses the run by more than 1 %: the former only sample by sample (the band
+/// RMS cannot see a phase), the latter in the band RMS where order 2 crosses the surge mode.
+#[test]
+fn swept_reference_is_converged_and_catches_errors() {
+    let mut v = scene_value("standard-periodic-ve-runup");
+    v["time"]["metrics_from_s"] = json!(0.0);
+    let model = model_of(&v);
+    let m = run(&model);
+    let linear = LinearModel::assemble(&model);
+    let run_up = swept_response::scene_run_up(&v);
+    let rotors = swept_response::scene_rotors(&v);
+    let duration = model.time.duration_s;
+    let reference = |linear: &LinearModel, rotors: &[swept_response::SceneRotor], rate, pad| {
+        swept_response::swept_response(
+            linear,
+            |t| swept_response::engine_force(rotors, &run_up, t),
+            duration,
+            rate,
+            duration + pad,
+        )
+    };
+    let bands_of = |r: &swept_response::SweptResponse, linear: &LinearModel| {
+        swept_response::bands(
+            &m.times_s,
+            &m.transmitted_m_s2,
+            r,
+            &run_up,
+            linear,
+            &model,
+            (1500.0, 6000.0, 500.0),
+        )
+    };
+    let base = reference(&linear, &rotors, 2_500.0, 40.0);
+    let base_bands = bands_of(&base, &linear);
+    // The same samples of two references: the largest band RMS of their difference over the
+    // first's band RMS.
+    let worst_change = |other: &swept_response::SweptResponse, stride: usize| {
+        let as_run: Vec<Vec<f64>> = base.transmitted_m_s2.clone();
+        let times: Vec<f64> = (0..as_run[0].len()).map(|k| k as f64 / 2_500.0).collect();
+        let resampled = swept_response::SweptResponse {
+            sample_rate_hz: 2_500.0,
+            transmitted_m_s2: other
+                .transmitted_m_s2
+                .iter()
+                .map(|x| x.iter().step_by(stride).cloned().collect())
+                .collect(),
+        };
+        swept_response::bands(
+            &times,
+            &as_run,
+            &resampled,
+            &run_up,
+            &linear,
+            &model,
+            (1500.0, 6000.0, 500.0),
+        )
+        .iter()
+        .map(|b| b.difference())
+        .fold(0.0f64, f64::max)
+    };
+    let padding = worst_change(&reference(&linear, &rotors, 2_500.0, 80.0), 1);
+    let rate = worst_change(&reference(&linear, &rotors, 5_000.0, 40.0), 2);
+    eprintln!("swept reference: doubled padding moves a band by {padding:.2e}, doubled rate by {rate:.2e}");
+    assert!(padding < 1e-8 && rate < 1e-4, "{padding} {rate}");
+
+    let mut reversed = rotors.clone();
+    let order_1 = reversed
+        .iter_mut()
+        .find(|r| r.order == 1.0)
+        .expect("an order-1 rotor");
+    let (e1, e2) = order_1.plane.expect("rotating");
+    order_1.plane = Some((e1, -e2));
+    let reversed_bands = bands_of(&reference(&linear, &reversed, 2_500.0, 40.0), &linear);
+    let mut stiffer_linear = linear.clone();
+    for spring in &mut stiffer_linear.viscoelastic {
+        for term in &mut spring.law.terms {
+            term.modulus_pa *= 1.05;
+        }
+    }
+    let stiffer_bands = bands_of(&reference(&stiffer_linear, &rotors, 2_500.0, 40.0), &linear);
+    for ((b, r), s) in base_bands.iter().zip(&reversed_bands).zip(&stiffer_bands) {
+        eprintln!(
+            "{:.0}-{:.0} rpm: the run against the reference: band {:+.3} %, samples {:.3} %; order 1 reversed: band {:+.3} %, samples {:.2} %; branches 5 % stiffer: band {:+.3} %",
+            b.lo_rpm,
+            b.hi_rpm,
+            100.0 * b.run_vs_reference(),
+            100.0 * b.difference(),
+            100.0 * r.run_vs_reference(),
+            100.0 * r.difference(),
+            100.0 * s.run_vs_reference()
+        );
+    }
+    let most = |bands: &[swept_response::Band], f: fn(&swept_response::Band) -> f64| {
+        bands.iter().map(|b| f(b).abs()).fold(0.0f64, f64::max)
+    };
+    assert!(most(&reversed_bands, swept_response::Band::difference) > 0.05);
+    assert!(most(&stiffer_bands, swept_response::Band::run_vs_reference) > 0.01);
 }
 
 /// `modes` with viscoelastic springs: every mode below 700 Hz of the viscoelastic standard

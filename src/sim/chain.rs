@@ -101,9 +101,16 @@ impl ChainState {
     }
 
     /// Advances the interior nodes over one body step of `substeps` steps of `h_s`, with the
-    /// ends moving as `u(tau) = u + tau v` from the bodies' state at the start of the step.
+    /// ends moving as `u(tau) = u + tau v` from the bodies' state at the body instant `t`.
     /// Each sub-step is symplectic Euler: forces from the current state, velocities kicked,
     /// then positions drifted with the new velocities.
+    ///
+    /// The sub-steps are centred on `t`: they start at `tau = -(substeps - 1) h / 2`, so that
+    /// the end forces, averaged over the sub-steps, stand for the instant `t` at which the
+    /// bodies' symplectic Euler step applies them (and the recorders report them). Starting
+    /// at `tau = 0` put them `(substeps - 1) h / 2` ahead of the bodies: with 3 sub-steps of
+    /// 1.67e-5 s, the recorded accelerations led the linear model's swept response by
+    /// 16.7 us (3.6 degrees at 600 Hz).
     pub fn advance(
         &mut self,
         top: (f64, f64),
@@ -121,8 +128,9 @@ impl ChainState {
             }
             self.branch_step_s = h_s;
         }
+        let first_tau = -0.5 * (substeps as f64 - 1.0) * h_s;
         for j in 0..substeps {
-            let tau = j as f64 * h_s;
+            let tau = first_tau + j as f64 * h_s;
             self.u_m[0] = top.0 + tau * top.1;
             self.v_m_s[0] = top.1;
             self.u_m[last] = bottom.0 + tau * bottom.1;

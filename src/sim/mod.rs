@@ -17,8 +17,9 @@
 //! 1. *Kinematics.* From each body's pose and velocity, the attachment points' displacement
 //!    from the reference and velocity, world frame.
 //! 2. *Chains.* Each chain is advanced over the step in `chain_substeps` symplectic-Euler
-//!    sub-steps, its end nodes following the attachments linearly (`u + tau v`); the average
-//!    compression of its end springs is the force it puts on the bodies, along `d`.
+//!    sub-steps centred on the step's instant, its end nodes following the attachments
+//!    linearly (`u + tau v`, `|tau| <= (chain_substeps - 1) h / 2`); the average compression
+//!    of its end springs is the force it puts on the bodies, along `d`, at that instant.
 //! 3. *Body forces.* Lateral springs, ground springs and dashpots, and the rotor forces at
 //!    the crank state of this instant, and each snubber's contact force on the relative
 //!    axial displacement of its attachment points ([`SnubberState`]), are added with `reset_forces`/`reset_torques` then

@@ -362,8 +362,13 @@ pub fn swept_response(
     let mut spectra: Vec<Vec<Complex64>> = vec![vec![Complex64::new(0.0, 0.0); n]; 6];
     for k in 0..samples {
         let f = force(k as f64 / sample_rate_hz);
+        // The forces switch on at t = 0: the sample there takes the mean of the two sides,
+        // as a Fourier series does at a jump, so that the sampled forcing carries the step's
+        // impulse to second order in the sample interval (a full sample would add an impulse
+        // of f(0) / (2 f_s) that rings the lightly damped rigid-body modes).
+        let weight = if k == 0 { 0.5 } else { 1.0 };
         for (spectrum, f) in spectra.iter_mut().zip(f) {
-            spectrum[k] = Complex64::new(f, 0.0);
+            spectrum[k] = Complex64::new(weight * f, 0.0);
         }
     }
     for s in spectra.iter_mut() {
