@@ -32,35 +32,17 @@ use mountsim::record::mcap::{McapOptions, McapRecorder};
 #[cfg(feature = "rerun")]
 use mountsim::record::rerun::{RerunOptions, RerunRecorder};
 use mountsim::record::wav::WavRecorder;
-use mountsim::record::{BodySample, ChainInfo, MountSample, Recorder, RunInfo, RunOutcome, Sample};
+use mountsim::record::{BodySample, MountSample, Recorder, RunInfo, RunOutcome, Sample};
 
 const MOUNTS: [&str; 2] = ["front", "rear"];
 const ROTORS: [&str; 1] = ["crank"];
 /// A standard audio rate: the WAV holds the samples as fed.
 const RATE_HZ: f64 = 48_000.0;
 const SAMPLES: usize = 1_000;
+const NODES_PER_MOUNT: usize = 5;
 
 fn run_info() -> RunInfo {
-    RunInfo {
-        scene_path: "scenes/synthetic.json".into(),
-        scene_text: "{}".into(),
-        mount_names: MOUNTS.iter().map(|s| s.to_string()).collect(),
-        rotor_names: ROTORS.iter().map(|s| s.to_string()).collect(),
-        receiver_is_body: true,
-        chains: MOUNTS
-            .iter()
-            .map(|m| ChainInfo {
-                mount: m.to_string(),
-                element_counts: vec!["4".into()],
-                node_masses_kg: vec![0.1, 0.2, 0.2, 0.2, 0.1],
-                stiffness_n_m: vec![1.0e5; 4],
-                dashpots_n_s_m: vec![1.0; 4],
-            })
-            .collect(),
-        record_rate_hz: RATE_HZ,
-        duration_s: SAMPLES as f64 / RATE_HZ,
-        version: "0.0.0-contract".into(),
-    }
+    common::synthetic_run_info(&MOUNTS, &ROTORS, NODES_PER_MOUNT, RATE_HZ, SAMPLES)
 }
 
 fn time_s(i: usize) -> f64 {
@@ -93,7 +75,9 @@ fn feed(recorder: &mut dyn Recorder, count: usize) {
                 snubber_force_n: None,
             })
             .collect();
-        let nodes: Vec<Vec<f64>> = (0..MOUNTS.len()).map(|_| vec![0.0; 5]).collect();
+        let nodes: Vec<Vec<f64>> = (0..MOUNTS.len())
+            .map(|_| vec![0.0; NODES_PER_MOUNT])
+            .collect();
         let sample = Sample {
             time_s: t,
             crank_angle_rad: TAU * 50.0 * t,

@@ -13,9 +13,11 @@ use std::f64::consts::TAU;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
+mod common;
+
 use mountsim::record::geometry::{BodyGeometry, MountGeometry, RotorGeometry, SceneGeometry};
 use mountsim::record::rerun::{RerunOptions, RerunRecorder, FLUSH_ROWS, POSE_DECIMATION};
-use mountsim::record::{BodySample, ChainInfo, MountSample, Recorder, RunInfo, RunOutcome, Sample};
+use mountsim::record::{BodySample, MountSample, Recorder, RunInfo, RunOutcome, Sample};
 use rerun::external::re_log_encoding::DecoderApp;
 use rerun::log::LogMsg;
 use serde_json::json;
@@ -35,26 +37,7 @@ const RRD_FOURCC: &[u8; 4] = b"RRF2";
 const RRD_STREAM_FOOTER_TAIL: &[u8; 12] = b"RRF2FOOT\x01\x00\x00\x00";
 
 fn run_info() -> RunInfo {
-    RunInfo {
-        scene_path: "scenes/synthetic.json".into(),
-        scene_text: "{\n  \"description\": \"synthetic\"\n}\n".into(),
-        mount_names: MOUNTS.iter().map(|s| s.to_string()).collect(),
-        rotor_names: ROTORS.iter().map(|s| s.to_string()).collect(),
-        receiver_is_body: true,
-        chains: MOUNTS
-            .iter()
-            .map(|m| ChainInfo {
-                mount: m.to_string(),
-                element_counts: vec!["rigid".into(), "11".into()],
-                node_masses_kg: vec![0.1, 0.2 / 3.0, 0.05],
-                stiffness_n_m: vec![4.7437e4, 1.0e6],
-                dashpots_n_s_m: vec![0.0, 12.5],
-            })
-            .collect(),
-        record_rate_hz: RATE_HZ,
-        duration_s: SAMPLES as f64 / RATE_HZ,
-        version: "0.1.0-test".into(),
-    }
+    common::synthetic_run_info(&MOUNTS, &ROTORS, NODES_PER_MOUNT, RATE_HZ, SAMPLES)
 }
 
 /// A drawing of the synthetic run: two mounts of `NODES_PER_MOUNT` nodes, three rotors.

@@ -124,3 +124,39 @@ pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     std::fs::write(&path, text).expect("write");
     path
 }
+
+/// The description of a synthetic run for the recorder suites: `mounts`, each a uniform
+/// chain of `nodes_per_mount` nodes (half masses at the ends), `rotors`, a receiver body,
+/// and `samples` recorded at `rate_hz`.
+pub fn synthetic_run_info(
+    mounts: &[&str],
+    rotors: &[&str],
+    nodes_per_mount: usize,
+    rate_hz: f64,
+    samples: usize,
+) -> mountsim::record::RunInfo {
+    let elements = nodes_per_mount - 1;
+    let node_masses_kg: Vec<f64> = (0..nodes_per_mount)
+        .map(|n| if n == 0 || n == elements { 0.1 } else { 0.2 })
+        .collect();
+    mountsim::record::RunInfo {
+        scene_path: "scenes/synthetic.json".into(),
+        scene_text: "{\n  \"description\": \"synthetic\"\n}\n".into(),
+        mount_names: mounts.iter().map(|s| s.to_string()).collect(),
+        rotor_names: rotors.iter().map(|s| s.to_string()).collect(),
+        receiver_is_body: true,
+        chains: mounts
+            .iter()
+            .map(|m| mountsim::record::ChainInfo {
+                mount: m.to_string(),
+                element_counts: vec![elements.to_string()],
+                node_masses_kg: node_masses_kg.clone(),
+                stiffness_n_m: vec![1.0e5; elements],
+                dashpots_n_s_m: vec![1.0; elements],
+            })
+            .collect(),
+        record_rate_hz: rate_hz,
+        duration_s: samples as f64 / rate_hz,
+        version: "0.0.0-test".into(),
+    }
+}
