@@ -8,27 +8,39 @@ mod common;
 use common::{entries, mcap_messages as messages, mountsim, stderr};
 use serde_json::Value;
 
+/// Runs `scene` for `duration_s` seconds, quietly, with the output flags `outputs`.
+fn run(scene: &str, duration_s: &str, outputs: &[impl AsRef<str>]) -> std::process::Output {
+    let mut args = vec!["run", scene, "--duration", duration_s, "--quiet"];
+    args.extend(outputs.iter().map(AsRef::as_ref));
+    mountsim(&args)
+}
+
+/// The flags writing `r.csv`, `r.parquet` and `r.wav` into `dir`, then `more`.
+fn columnar_outputs(dir: &std::path::Path, more: &[&str]) -> Vec<String> {
+    ["csv", "parquet", "wav"]
+        .iter()
+        .flat_map(|ext| {
+            let path = dir.join(format!("r.{ext}"));
+            [format!("--{ext}"), path.to_string_lossy().into_owned()]
+        })
+        .chain(more.iter().map(|s| s.to_string()))
+        .collect()
+}
+
+const SCENE: &str = "scenes/standard-periodic-3000rpm.json";
+
 #[test]
 fn the_csv_rows_are_the_mcap_samples() {
     let dir = tempfile::tempdir().expect("tempdir");
     let p = |name: &str| dir.path().join(name).to_string_lossy().into_owned();
-    let out = mountsim(&[
-        "run",
-        "scenes/standard-periodic-3000rpm.json",
-        "--duration",
+    let out = run(
+        SCENE,
         "0.05",
-        "--quiet",
-        "--mcap",
-        &p("r.mcap"),
-        "--csv",
-        &p("r.csv"),
-        "--parquet",
-        &p("r.parquet"),
-        "--wav",
-        &p("r.wav"),
-        "--wav-mount",
-        "rear_right",
-    ]);
+        &columnar_outputs(
+            dir.path(),
+            &["--mcap", &p("r.mcap"), "--wav-mount", "rear_right"],
+        ),
+    );
     assert!(out.status.success(), "{}", stderr(&out));
     assert_eq!(
         entries(dir.path()),
@@ -100,33 +112,21 @@ fn the_csv_rows_are_the_mcap_samples() {
 fn bad_outputs_are_refused_before_the_run() {
     let dir = tempfile::tempdir().expect("tempdir");
     let p = |name: &str| dir.path().join(name).to_string_lossy().into_owned();
-    let out = mountsim(&[
-        "run",
-        "scenes/standard-periodic-3000rpm.json",
-        "--duration",
+    let out = run(
+        SCENE,
         "0.05",
-        "--quiet",
-        "--wav",
-        &p("r.wav"),
-        "--wav-mount",
-        "middle",
-    ]);
+        &["--wav", &p("r.wav"), "--wav-mount", "middle"],
+    );
     assert_eq!(out.status.code(), Some(1));
     assert_eq!(
         stderr(&out).trim_end(),
         "error: --wav-mount: scenes/standard-periodic-3000rpm.json: no mount named \"middle\" (the scene's mounts: front_left, front_right, rear_left, rear_right)"
     );
-    let out = mountsim(&[
-        "run",
-        "scenes/standard-periodic-3000rpm.json",
-        "--duration",
+    let out = run(
+        SCENE,
         "0.05",
-        "--quiet",
-        "--csv",
-        &p("same"),
-        "--parquet",
-        &p("same"),
-    ]);
+        &["--csv", &p("same"), "--parquet", &p("same")],
+    );
     assert_eq!(out.status.code(), Some(1));
     assert!(
         stderr(&out).contains("is also the file of --csv"),
@@ -146,25 +146,13 @@ fn the_size_estimates_match_the_files_written() {
     use mountsim::record::{columnar, wav};
     let dir = tempfile::tempdir().expect("tempdir");
     let p = |name: &str| dir.path().join(name).to_string_lossy().into_owned();
-    for scene in [
-        "scenes/standard-periodic-3000rpm.json",
-        "scenes/standard-plain-runup.json",
-    ] {
+    for scene in [SCENE, "scenes/standard-plain-runup.json"] {
         let duration_s = 0.5;
-        let out = mountsim(&[
-            "run",
+        let out = run(
             scene,
-            "--duration",
             &duration_s.to_string(),
-            "--quiet",
-            "--force",
-            "--csv",
-            &p("r.csv"),
-            "--parquet",
-            &p("r.parquet"),
-            "--wav",
-            &p("r.wav"),
-        ]);
+            &columnar_outputs(dir.path(), &["--force"]),
+        );
         assert!(out.status.success(), "{}", stderr(&out));
         let checked = mountsim::load(std::path::Path::new(scene)).expect("scene");
         let model = &checked.model;
@@ -190,14 +178,7 @@ fn the_size_estimates_match_the_files_written() {
         assert!((0.9..=1.1).contains(&parquet), "{scene}: Parquet {parquet}");
         assert!((0.99..=1.01).contains(&wav), "{scene}: WAV {wav}");
     }
-    let out = mountsim(&[
-        "run",
-        "scenes/standard-periodic-3000rpm.json",
-        "--duration",
-        "1e5",
-        "--csv",
-        &p("huge.csv"),
-    ]);
+    let out = run(SCENE, "1e5", &["--csv", &p("huge.csv")]);
     let err = stderr(&out);
     assert_eq!(out.status.code(), Some(1), "{err}");
     // 1e9 rows of 17 columns at 20 bytes a value.
