@@ -1082,9 +1082,13 @@ fn absurd_runs_are_refused_before_they_start_with_the_estimate() {
 fn a_plot_of_an_unknown_format_is_refused_before_any_work() {
     let dir = tempfile::tempdir().expect("temp dir");
     let pdf = s(&dir.path().join("figure.pdf"));
-    let cases: [&[&str]; 6] = [
+    const RUNUP: &str = "scenes/standard-plain-runup.json";
+    let cases: [&[&str]; 9] = [
         &["bands", MOUNT, "--plot", &pdf],
         &["frf", MOUNT, "--plot", &pdf],
+        &["material", MOUNT, "--plot", &pdf],
+        &["campbell", RUNUP, "--plot", &pdf],
+        &["orders", RUNUP, "--plot", &pdf],
         &[
             "steady",
             SCENE,
@@ -1127,7 +1131,8 @@ fn a_plot_of_an_unknown_format_is_refused_before_any_work() {
             format!("error: --plot: the plot's extension must be .svg or .png (got \"{pdf}\")"),
             "{args:?}"
         );
-        // The long ones (compare, design, disorder) take many seconds when they run.
+        // The long ones (compare, design, disorder, the run-ups of campbell and orders)
+        // take many seconds when they run.
         assert!(
             start.elapsed() < Duration::from_secs(3),
             "{args:?}: {:?}",
