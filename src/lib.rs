@@ -24,8 +24,12 @@
 //! - [`metrics`]: what a run reports (RMS, peaks, orders, IEC 61260-1 bands, order cuts,
 //!   Campbell maps);
 //! - [`export`]: exchange formats for other tools (UFF dataset 58);
-//! - [`study`]: the workflows behind the commands, each a report type (frequency response,
-//!   steady sweep, modes, comparisons, baselines, order cuts);
+//! - [`study`]: the workflows behind the commands, each returning a report type:
+//!   [`study::Run`] and its [`study::RunReport`], [`study::BandsReport`],
+//!   [`study::MaterialsReport`], [`study::DisorderReport`], [`study::CampbellReport`],
+//!   [`study::orders::OrderCuts`], [`study::FrfReport`], [`study::SteadySweep`],
+//!   [`study::ModesReport`], [`study::Comparison`] and the regression
+//!   [`study::Baseline`];
 //! - [`design`]: design studies (spec, candidates, objectives, search, explanation);
 //! - [`plot`]: the figures;
 //! - [`progress`]: the progress a long workflow reports to its caller;
