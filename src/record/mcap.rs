@@ -12,7 +12,7 @@
 //! |-----------------------------|--------|
 //! | `/engine/state`             | `time_s`, `position_m` \[3\], `orientation_xyzw` \[4\], `linear_velocity_m_s` \[3\], `angular_velocity_rad_s` \[3\], `linear_acceleration_m_s2` \[3\], `angular_acceleration_rad_s2` \[3\] |
 //! | `/receiver/state`           | as `/engine/state`; only when the receiver is a body |
-//! | `/mounts/<name>/transmitted`| `time_s`, `transmitted_acceleration_m_s2`, `bottom_force_n`, one channel per mount |
+//! | `/mounts/<name>/transmitted`| `time_s`, `transmitted_acceleration_m_s2`, `bottom_force_n`, and `snubber_force_n` for a mount with a snubber; one channel per mount |
 //! | `/rotors`                   | `time_s`, `crank_angle_rad`, `rpm`, `forces`: \[{`name`, `force_n` \[3\]}\] in the scene's order |
 //! | `/mounts/<name>/nodes`      | `time_s`, `displacements_m` \[n\]; only with [`McapOptions::node_displacements`] |
 //! | `/snubbers/contacts`        | `time_s`, `mount`, `side` (`compression`, `rebound`), `phase` (`engage`, `release`), `penetration_rate_m_s`, `peak_force_n` and `duration_s` (numbers at release, `null` at engagement); one message per contact event, registered at the first |
@@ -821,7 +821,7 @@ fn body_schema() -> Value {
 
 /// `mountsim.MountTransmitted`.
 fn transmitted_schema() -> Value {
-    object_schema(
+    let mut schema = object_schema(
         "mountsim.MountTransmitted",
         "what one mount passes to the receiver",
         &[
@@ -841,7 +841,13 @@ fn transmitted_schema() -> Value {
                 ),
             ),
         ],
-    )
+    );
+    // Present only on the channels of mounts with a snubber, so not in `required`.
+    schema["properties"]["snubber_force_n"] = number(
+        "the snubber's contact force along the compression (positive the compression stop, \
+         negative the rebound stop, zero while open), N; only for a mount with a snubber",
+    );
+    schema
 }
 
 /// `mountsim.Rotors`.

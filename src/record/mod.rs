@@ -48,7 +48,9 @@ pub struct MountSample {
     pub bottom_force_n: f64,
     /// The snubber's contact force along the compression (positive resists compression, the
     /// compression stop; negative the rebound stop; zero while open), N, held over the body
-    /// step that starts at this instant; `None` for a mount without a snubber.
+    /// step that starts at this instant; `None` for a mount without a snubber (then left out
+    /// of serialised samples, such as the MCAP messages).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub snubber_force_n: Option<f64>,
 }
 
