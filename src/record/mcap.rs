@@ -2159,6 +2159,9 @@ mod tests {
 
     #[test]
     fn schemas_require_every_property() {
+        // The one optional property: a mount's snubber force, present only on the channels
+        // of mounts with a snubber.
+        let optional = ["snubber_force_n"];
         for schema in [
             body_schema(),
             transmitted_schema(),
@@ -2167,9 +2170,17 @@ mod tests {
         ] {
             let properties = schema["properties"].as_object().expect("properties");
             let required = schema["required"].as_array().expect("required");
-            assert_eq!(properties.len(), required.len());
+            let declared_optional = properties
+                .keys()
+                .filter(|name| optional.contains(&name.as_str()))
+                .count();
+            assert_eq!(properties.len(), required.len() + declared_optional);
             for (name, property) in properties {
-                assert!(required.iter().any(|r| r == name), "{name}");
+                if !optional.contains(&name.as_str()) {
+                    assert!(required.iter().any(|r| r == name), "{name}");
+                } else {
+                    assert!(!required.iter().any(|r| r == name), "{name} is optional");
+                }
                 assert!(property["type"].is_string(), "{name}");
                 assert!(property["description"].is_string(), "{name}");
             }
