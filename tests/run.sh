@@ -2,7 +2,9 @@
 # The whole test suite, self-sufficient on a fresh machine: builds once in release (the
 # physics tests run real simulations), runs every Rust test, then the checks that read
 # recordings with the Python readers other tools use (installed into a venv under target/),
-# then a short fuzz run of every cargo-fuzz target (MOUNTSIM_SKIP_FUZZ=1 skips it).
+# then a short fuzz run of every cargo-fuzz target (MOUNTSIM_SKIP_FUZZ=1 skips it). It installs
+# nothing outside the checkout: the Debian packages of the screenshot and the Slurm test come
+# from tests/system-packages.sh, a step of its own (the README's test command runs it first).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -98,18 +100,15 @@ for kind in frf frf-force steady run orders; do
 done
 
 # The recording as a person opens it: the Rerun web viewer in headless Chromium (Debian's
-# package, installed where missing), its screenshot refused if the 3D view or the plots are
-# empty (look at target/test-recordings/standard.png yourself: a pass is not a judgement).
-if ! command -v chromium >/dev/null 2>&1 && command -v apt-get >/dev/null 2>&1; then
-  (apt-get install -y -qq chromium || (apt-get update -qq && apt-get install -y -qq chromium)) \
-    >/dev/null 2>&1 || true
-fi
+# package, which tests/system-packages.sh installs), its screenshot refused if the 3D view or the
+# plots are empty (look at target/test-recordings/standard.png yourself: a pass is not a
+# judgement).
 if command -v chromium >/dev/null 2>&1; then
   "$venv/bin/pip" install --quiet --disable-pip-version-check playwright==1.66.0 pillow==13.0.0
   PATH="$PWD/$venv/bin:$PATH" "$venv/bin/python" tests/screenshot/rrd_screenshot.py \
     target/test-recordings/standard.rrd target/test-recordings/standard.png --check
 else
-  echo "SKIP: the Rerun screenshot: no chromium, and apt-get could not install it"
+  echo "SKIP: the Rerun screenshot: no chromium (tests/system-packages.sh installs it, as root)"
 fi
 
 # A Rerun viewer killed during a streamed run (the fault catalogue's part that needs a
@@ -120,8 +119,8 @@ bash tests/faults/viewer.sh "$venv" target/release/mountsim
 "$venv/bin/python" tests/slurm/check_kubernetes.py
 
 # The Slurm recipe of docs/scaling.md (the files in docs/slurm/) on a real single-node Slurm
-# started for the run: installs slurm-wlm with apt-get where missing, prints SKIP: where the
-# daemons cannot start; MOUNTSIM_SKIP_SLURM=1 skips it. About 45 s.
+# started for the run (slurm-wlm from tests/system-packages.sh); prints SKIP: where Slurm is
+# missing or its daemons cannot start; MOUNTSIM_SKIP_SLURM=1 skips it. About 45 s.
 bash tests/slurm/run.sh
 
 # A minute of fuzzing per target (the fuzz project builds its own instrumented copy).

@@ -10,16 +10,16 @@
 #     has the spec, sample count and starts of the unsharded run's candidates (it differs only
 #     in naming the shards it was merged from); the designed mount (designed.json) and the
 #     report's best design equal those of the unsharded run.
-# Needs root (munged runs as the munge user, the Slurm daemons as root); installs slurm-wlm with
-# apt-get when it is missing (the package install makes the munge user and /etc/munge/munge.key;
-# the test leaves them alone). Everything the test writes is under one temporary folder: its own
+# Needs root (munged runs as the munge user, the Slurm daemons as root) and Debian's slurm-wlm,
+# which tests/system-packages.sh installs (the package install makes the munge user and
+# /etc/munge/munge.key; the test leaves them alone, and installs nothing itself). Everything the test writes is under one temporary folder: its own
 # munge key and socket, slurm.conf (passed as SLURM_CONF; no /etc/slurm), state, spool, logs.
-# It stops every daemon it started, by PID, on every exit. Where Slurm cannot be installed or
+# It stops every daemon it started, by PID, on every exit. Where Slurm is missing or
 # its daemons cannot start, it prints `SKIP: <reason>` and exits 0.
 #
 # Environment: MOUNTSIM_BIN (the binary; default target/release/mountsim),
-# MOUNTSIM_SKIP_SLURM=1 (skip), MOUNTSIM_SLURM_TIMEOUT (seconds before a wait gives up, counted
-# from the start of munged; 240),
+# MOUNTSIM_SKIP_SLURM=1 (skip), MOUNTSIM_SLURM_TIMEOUT (seconds before one wait gives up, counted
+# from the start of that wait; 240),
 # MOUNTSIM_SLURM_KEEP=1 (keep the temporary folder and print its path).
 set -euo pipefail
 repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
@@ -58,22 +58,10 @@ for tool in setpriv hostname; do
     command -v "$tool" >/dev/null || skip "no $tool on this machine"
 done
 
-need_install=0
 for tool in munged munge unmunge slurmctld slurmd sbatch squeue scontrol scancel; do
-    command -v "$tool" >/dev/null || need_install=1
+    command -v "$tool" >/dev/null ||
+        skip "no $tool: slurm-wlm is not installed (tests/system-packages.sh installs it, as root)"
 done
-if [ "$need_install" = 1 ]; then
-    command -v apt-get >/dev/null || skip "slurm-wlm is not installed and there is no apt-get"
-    say "installing slurm-wlm with apt-get"
-    apt_log=$(mktemp /tmp/mountsim-slurm-apt.XXXXXX)
-    if ! (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends slurm-wlm) \
-        >"$apt_log" 2>&1; then
-        tail -n 5 "$apt_log"
-        rm -f "$apt_log"
-        skip "apt-get could not install slurm-wlm"
-    fi
-    rm -f "$apt_log"
-fi
 id munge >/dev/null 2>&1 || skip "no munge user (the munge package makes it)"
 
 tmp=$(mktemp -d /tmp/mountsim-slurm.XXXXXX)
@@ -153,10 +141,11 @@ logs_tail() {
     done
 }
 
-# Waits until "$@" succeeds; fails with WHAT after the deadline.
-deadline=$((SECONDS + limit))
+# Waits until "$@" succeeds; fails with WHAT after `limit` seconds. Each wait has its own limit,
+# so that a busy machine's slow reference runs or earlier tasks do not use up a later wait's.
 wait_until() {
     local what=$1
+    local deadline=$((SECONDS + limit))
     shift
     until "$@"; do
         if [ "$SECONDS" -ge "$deadline" ]; then
