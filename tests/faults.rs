@@ -446,6 +446,7 @@ fn an_eio_writer_under_the_mcap_recorder_is_reported_once_and_never_complete() {
             mount_names: vec!["m".into()],
             rotor_names: vec![],
             receiver_is_body: false,
+            mount_snubbers: vec![false],
             chains: vec![],
             record_rate_hz: 1000.0,
             duration_s: 10.0,

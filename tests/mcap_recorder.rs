@@ -26,6 +26,7 @@ fn run_info(receiver_is_body: bool) -> RunInfo {
         mount_names: MOUNTS.iter().map(|s| s.to_string()).collect(),
         rotor_names: ROTORS.iter().map(|s| s.to_string()).collect(),
         receiver_is_body,
+        mount_snubbers: vec![false; MOUNTS.len()],
         chains: MOUNTS.iter().map(|m| chain(m)).collect(),
         record_rate_hz: RATE_HZ,
         duration_s: 0.1,

@@ -40,7 +40,8 @@ fi
 if [ -f target/test-recordings/snubbers.rrd ]; then
   "$venv/bin/python" tests/python/check_rrd.py target/test-recordings/snubbers.rrd \
     --expect-entity mounts/front_left/transmitted --expect-entity mounts/front_left/contacts \
-    --expect-series mounts/front_left/snubber_force --expect-series mounts/rear_right/snubber_force
+    --expect-series mounts/front_left/snubber_force --expect-series mounts/rear_right/snubber_force \
+    --expect-view "TimeSeries=snubber force [N]"
 fi
 # The periodic key-off of tests/transients.rs: the run document's summary, transient metrics
 # included, equals the run's --json.
@@ -64,7 +65,7 @@ if [ -f target/test-recordings/standard.rrd ]; then
     --expect-view "TimeSeries=transmitted acceleration [m/s^2]" \
     --expect-view "TimeSeries=engine acceleration [m/s^2]" \
     --expect-view "TimeSeries=crank speed [rpm]" \
-    --expect-view "TextDocument=run"
+    --expect-view "TextDocument=run" --absent-view "TimeSeries=snubber force [N]"
 fi
 
 # run --csv/--parquet/--wav of a whole standard run-up, read back with pandas, pyarrow and

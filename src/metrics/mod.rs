@@ -431,6 +431,7 @@ mod tests {
             mount_names: vec!["a".into(), "b".into()],
             rotor_names: vec![],
             receiver_is_body: false,
+            mount_snubbers: vec![false; 2],
             chains: vec![],
             record_rate_hz: 1e4,
             duration_s: 1.0,

@@ -144,6 +144,8 @@ pub struct RunInfo {
     pub rotor_names: Vec<String>,
     /// Whether the receiver is a body (else fixed).
     pub receiver_is_body: bool,
+    /// Whether each mount has a snubber, in order.
+    pub mount_snubbers: Vec<bool>,
     /// Each mount's chain.
     pub chains: Vec<ChainInfo>,
     /// The recording rate, Hz.

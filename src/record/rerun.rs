@@ -20,9 +20,10 @@
 //! | `world/engine`                      | `Transform3D`     | the engine's displayed pose (see *Display gain*) |
 //! | `world/engine/box`                  | `Boxes3D`         | the engine block about its centre of mass ([`SceneGeometry`]); static |
 //! | `world/engine/center_of_mass`       | `Points3D`        | static |
+//! | `world/engine/label`                | `Points3D`        | the body's name and display gain, on the middle of the box's top face (the receiver's: its bottom face); static |
 //! | `world/engine/attachments`          | `Points3D`        | the mounts' engine points, labelled; static |
 //! | `world/engine/rotors/<rotor>`       | `Arrows3D`        | the rotor's force, from its point, at [`SceneGeometry::force_n_per_m`] |
-//! | `world/receiver`, `.../box`, `.../center_of_mass`, `.../attachments` | | the same for the receiver, when it is a body |
+//! | `world/receiver`, `.../box`, `.../center_of_mass`, `.../label`, `.../attachments` | | the same for the receiver, when it is a body |
 //! | `world/ground/attachments`          | `Points3D`        | the mounts' bottom points, when the receiver is fixed; static |
 //! | `world/mounts/<mount>`              | `LineStrips3D`    | the mount from its engine point to its receiver point, through its chain nodes when they are recorded |
 //! | `world/mounts/<mount>/nodes`        | `Points3D`        | the chain nodes, coloured by their segment's material; only with node displacements |
@@ -47,7 +48,8 @@
 //!
 //! Every recording carries a blueprint ([`blueprint`]): a large 3D view of the engine on its
 //! mounts beside one plot of all the transmitted accelerations, the engine's acceleration,
-//! the crank speed and angle, and the run's summary, so that the viewer opens on the same
+//! the crank speed and angle, the snubbers' contact forces (when a mount has a snubber), and
+//! the run's summary, so that the viewer opens on the same
 //! layout every time, with no clicks.
 //!
 //! # Rates
@@ -548,8 +550,25 @@ impl RerunRecorder {
                         [f32s(body.center_of_mass_m)],
                         [f32s(body.half_sizes_m)],
                     )
-                    .with_colors([color])
-                    .with_labels([format!("{} (motion x{gain})", body.name)]),
+                    .with_colors([color]),
+                )
+                .map_err(err)?;
+            // The name sits on the box's top face (the engine) or its bottom face (the
+            // receiver), not at its centre: the receiver's centre is below the engine's, and
+            // the viewer drew the two labels over each other there.
+            let mut at = body.center_of_mass_m;
+            at[2] += if body.name == geometry.engine.name {
+                body.half_sizes_m[2]
+            } else {
+                -body.half_sizes_m[2]
+            };
+            stream
+                .log_static(
+                    format!("{base}/label"),
+                    &Points3D::new([f32s(at)])
+                        .with_radii([0.004_f32])
+                        .with_colors([color])
+                        .with_labels([format!("{} (motion x{gain})", body.name)]),
                 )
                 .map_err(err)?;
             stream
@@ -1059,7 +1078,7 @@ pub fn blueprint(info: &RunInfo) -> rerun::blueprint::Blueprint {
         .iter()
         .map(|p| p.to_string())
         .collect();
-    let plots: Vec<ContainerLike> = vec![
+    let mut plots: Vec<ContainerLike> = vec![
         TimeSeriesView::new("transmitted acceleration [m/s^2]")
             .with_origin("/")
             .with_contents(transmitted)
@@ -1073,16 +1092,32 @@ pub fn blueprint(info: &RunInfo) -> rerun::blueprint::Blueprint {
         TimeSeriesView::new("crank angle [deg]")
             .with_origin("/crank/angle_deg")
             .into(),
-        TextDocumentView::new("run").with_origin("/run").into(),
     ];
+    let mut shares = vec![3.0, 2.0, 1.0, 1.0];
+    // The stops' forces, when a mount has one: the contacts are what such a run is for.
+    let snubbers: Vec<String> = mount_paths(info, "snubber_force")
+        .iter()
+        .zip(&info.mount_snubbers)
+        .filter(|(_, &has)| has)
+        .map(|(p, _)| p.to_string())
+        .collect();
+    if !snubbers.is_empty() {
+        plots.push(
+            TimeSeriesView::new("snubber force [N]")
+                .with_origin("/")
+                .with_contents(snubbers)
+                .into(),
+        );
+        shares.push(2.0);
+    }
+    plots.push(TextDocumentView::new("run").with_origin("/run").into());
+    shares.push(1.5);
     Blueprint::new(
         Horizontal::new([
             Spatial3DView::new("engine on its mounts")
                 .with_origin("/world")
                 .into(),
-            Vertical::new(plots)
-                .with_row_shares([3.0, 2.0, 1.0, 1.0, 1.5])
-                .into(),
+            Vertical::new(plots).with_row_shares(shares).into(),
         ])
         .with_column_shares([3.0, 2.0]),
     )

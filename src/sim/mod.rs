@@ -736,6 +736,7 @@ pub fn run_info(model: &Model, options: &RunOptions) -> RunInfo {
         mount_names: model.mounts.iter().map(|m| m.name.clone()).collect(),
         rotor_names: model.rotors.iter().map(|r| r.name.clone()).collect(),
         receiver_is_body: matches!(model.receiver, Receiver::Body { .. }),
+        mount_snubbers: model.mounts.iter().map(|m| m.snubber.is_some()).collect(),
         chains: model
             .mounts
             .iter()

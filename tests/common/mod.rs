@@ -145,6 +145,7 @@ pub fn synthetic_run_info(
         mount_names: mounts.iter().map(|s| s.to_string()).collect(),
         rotor_names: rotors.iter().map(|s| s.to_string()).collect(),
         receiver_is_body: true,
+        mount_snubbers: vec![false; mounts.len()],
         chains: mounts
             .iter()
             .map(|m| mountsim::record::ChainInfo {

@@ -3,7 +3,7 @@
 
     python check_rrd.py FILE.rrd [--expect-entity PATH ...] [--min-rows N]
                                  [--expect-view CLASS=NAME ...] [--expect-series PATH ...]
-                                 [--expect-summary FILE.json]
+                                 [--expect-summary FILE.json] [--absent-view CLASS=NAME ...]
 
 It checks that the file starts with the RRD magic ("RRF2") and holds exactly one recording
 of the application "mountsim", read through its footer (manifest) with
@@ -16,7 +16,8 @@ as the mounts' transmitted series; that the `run` document's summary equals, as 
 given file (a `run --json` of the same run); that no entity has the same component both static
 and temporal (static data would hide the temporal data); and that the file carries one
 blueprint whose views include every expected `CLASS=NAME` (such as `3D=engine on its
-mounts` or `TimeSeries=transmitted acceleration [m/s^2]`). If the `rerun` CLI is available
+mounts` or `TimeSeries=transmitted acceleration [m/s^2]`) and none of the absent ones (such as
+`TimeSeries=snubber force [N]` in a scene without snubbers). If the `rerun` CLI is available
 (`python -m rerun`, shipped with the SDK), it also runs `rerun rrd verify FILE`. It prints one
 line, "check_rrd: OK: ...", or "check_rrd: FAIL: ..." on stderr and exits with status 1.
 
@@ -160,7 +161,7 @@ def run_summary(path):
 
 
 def check(path, expect_entities, min_rows, run_cli, expect_views=(), expect_series=(),
-          expect_summary=None):
+          expect_summary=None, absent_views=()):
     """Checks the recording at `path`; returns the one-line report or raises CheckError."""
     with open(path, "rb") as stream:
         head = stream.read(len(RRD_FOURCC))
@@ -210,12 +211,16 @@ def check(path, expect_entities, min_rows, run_cli, expect_views=(), expect_seri
     missing_views = [v for v in expect_views if tuple(v.split("=", 1)) not in views]
     if missing_views:
         raise CheckError(f"blueprint lacks the views {missing_views}; it has {sorted(views)}")
+    unwanted = [v for v in absent_views if tuple(v.split("=", 1)) in views]
+    if unwanted:
+        raise CheckError(f"blueprint holds the views {unwanted}, which it should not")
 
     note = verify_with_cli(path) if run_cli else "rrd verify skipped"
     counts = ", ".join(f"{e.lstrip('/')}={rows[(e, SIM_TIME)]}" for e in transmitted)
     return (
         f"{path}: {len(entities)} entities, {len(expect_entities)} expected present; "
-        f"blueprint with {len(views)} views, {len(expect_views)} expected present; "
+        f"blueprint with {len(views)} views, {len(expect_views)} expected present, "
+        f"{len(absent_views)} expected absent; "
         f"{len(expect_series)} expected series with a row per sample; "
         f"summary {'equal to ' + expect_summary if expect_summary else 'not compared'}; "
         f"{SIM_TIME} rows: {counts}; {note}"
@@ -247,6 +252,13 @@ def main():
         help="a view the blueprint must hold (repeatable), e.g. '3D=engine on its mounts'",
     )
     parser.add_argument(
+        "--absent-view",
+        action="append",
+        default=[],
+        metavar="CLASS=NAME",
+        help="a view the blueprint must not hold (repeatable), e.g. 'TimeSeries=snubber force [N]'",
+    )
+    parser.add_argument(
         "--expect-series",
         action="append",
         default=[],
@@ -271,6 +283,7 @@ def main():
             args.expect_view,
             args.expect_series,
             args.expect_summary,
+            args.absent_view,
         )
     except (CheckError, OSError) as e:
         print(f"check_rrd: FAIL: {args.rrd}: {e}", file=sys.stderr)
