@@ -24,7 +24,9 @@ use serde::Serialize;
 
 use crate::error::Result;
 use crate::mount::ContactSide;
-use crate::record::{ContactEvent, ContactPhase, Recorder, RunInfo, RunOutcome, Sample};
+use crate::record::{
+    ContactEvent, ContactPhase, EnergyBalance, Recorder, RunInfo, RunOutcome, Sample,
+};
 
 /// One mount's metrics.
 #[derive(Debug, Clone, Serialize, PartialEq)]
@@ -61,6 +63,10 @@ pub struct RunSummary {
     /// when no mount has one).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub snubbers: Vec<SnubberMetrics>,
+    /// The run's energy balance over the whole run (docs/physics.md, section 14), once it
+    /// completed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub energy: Option<EnergyBalance>,
 }
 
 /// One mount's snubber contacts over the whole run (not only the metric window).
@@ -155,6 +161,8 @@ pub struct MetricsRecorder {
     snubbers: Vec<(usize, SnubberMetrics)>,
     /// The transient metrics over the scene's event window, if asked for and declared.
     transient: Option<Box<TransientRecorder>>,
+    /// The run's energy balance, once given.
+    energy: Option<EnergyBalance>,
 }
 
 /// The reference of acceleration levels, m/s^2 (ISO 1683).
@@ -306,6 +314,7 @@ impl MetricsRecorder {
             warnings: self.warnings.clone(),
             snubbers: self.snubbers.iter().map(|(_, m)| m.clone()).collect(),
             transient: self.transient.as_ref().map(|t| t.summary()),
+            energy: self.energy,
         }
     }
 }
@@ -375,6 +384,11 @@ impl Recorder for MetricsRecorder {
         Ok(())
     }
 
+    fn energy(&mut self, balance: &EnergyBalance) -> Result<()> {
+        self.energy = Some(*balance);
+        Ok(())
+    }
+
     fn finish(&mut self, _outcome: &RunOutcome) -> Result<()> {
         Ok(())
     }
@@ -408,6 +422,10 @@ impl Recorder for SharedMetrics {
 
     fn contact(&mut self, e: &ContactEvent) -> Result<()> {
         self.0.borrow_mut().contact(e)
+    }
+
+    fn energy(&mut self, balance: &EnergyBalance) -> Result<()> {
+        self.0.borrow_mut().energy(balance)
     }
 
     fn finish(&mut self, outcome: &RunOutcome) -> Result<()> {

@@ -193,6 +193,51 @@ pub trait Recorder {
         let _ = event;
         Ok(())
     }
+    /// Called once after the last step of a run that completed, before `finish`, with the
+    /// run's energy balance. Recorders that do not report it keep this default, which
+    /// ignores it.
+    fn energy(&mut self, balance: &EnergyBalance) -> Result<()> {
+        let _ = balance;
+        Ok(())
+    }
     /// Called once at the end, however the run ended.
     fn finish(&mut self, outcome: &RunOutcome) -> Result<()>;
+}
+
+/// A run's energy balance from its start to its last step (docs/physics.md, section 14):
+/// `input_work_j = dissipated_j.total + stored_change_j + residual_j`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct EnergyBalance {
+    /// The interval the balance covers, s: from the start to the instant of the last step.
+    pub window_s: [f64; 2],
+    /// The work the excitation did on the engine block: the rotor forces and the crank
+    /// torques' reaction, J.
+    pub input_work_j: f64,
+    /// The energy dissipated, J.
+    pub dissipated_j: Dissipation,
+    /// The change of the stored energy: kinetic (bodies and chain nodes), elastic (chain
+    /// springs, Maxwell branches, lateral and ground springs, closed stops) and
+    /// gravitational, J.
+    pub stored_change_j: f64,
+    /// What the balance leaves over, `input - dissipated - stored change`: the integrator's
+    /// error, J.
+    pub residual_j: f64,
+    /// The residual relative to the energy the run moved: the largest of the input work, the
+    /// dissipated energy, the magnitude of the stored change and the bodies' peak kinetic
+    /// energy (0 when all are 0).
+    pub relative_residual: f64,
+}
+
+/// The energy dissipated during a run, by element, J.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct Dissipation {
+    /// The mounts' chains: dashpots (the hysteretic damping's equivalent ones included) and
+    /// Maxwell branches.
+    pub mounts: f64,
+    /// The snubbers' contact damping.
+    pub snubbers: f64,
+    /// The receiver's ground dashpots.
+    pub ground: f64,
+    /// All of them.
+    pub total: f64,
 }

@@ -9,6 +9,16 @@
 //! a step is at most `k_j`, so the stable step is that of the glassy spring
 //! ([`crate::linear::LinearModel::stable_steps`]). A run starts at the relaxed static
 //! equilibrium with every branch force zero.
+//!
+//! # Energy
+//!
+//! The chain keeps the work its two end nodes did on it, the trapezoidal sum of the end
+//! springs' forces over the ends' displacements from sub-step to sub-step (across the body
+//! steps too). Its stored energy ([`ChainState::stored_energy_j`]) is taken at the last
+//! sub-step whose forces were evaluated, with symplectic Euler's product-form kinetic energy
+//! `m v_(j-1/2) v_(j+1/2) / 2`; with it, the work of the ends less the change of the stored
+//! energy is, to rounding, what the dashpots and the Maxwell branches dissipated
+//! (docs/physics.md, section 14).
 
 use crate::material::viscoelastic::MaxwellStep;
 use crate::material::PronyTerm;
@@ -44,6 +54,11 @@ pub struct ChainState {
     forces: Vec<f64>,
     branches: Vec<Branches>,
     branch_step_s: f64,
+    /// The work the end nodes have done on the chain so far, J.
+    end_work_j: f64,
+    /// The end springs' forces and the end nodes' displacements at the last sub-step:
+    /// `[f_top, f_bottom, u_top, u_bottom]`.
+    previous_ends: Option<[f64; 4]>,
 }
 
 /// The end forces of a chain over one body step: the compression of its first and last
@@ -89,6 +104,8 @@ impl ChainState {
                 })
                 .collect(),
             branch_step_s: f64::NAN,
+            end_work_j: 0.0,
+            previous_ends: None,
             u_m,
         }
     }
@@ -157,6 +174,18 @@ impl ChainState {
                 self.v_m_s[i] += h_s * a;
                 self.u_m[i] += h_s * self.v_m_s[i];
             }
+            let ends = [
+                self.forces[0],
+                self.forces[last - 1],
+                self.u_m[0],
+                self.u_m[last],
+            ];
+            if let Some([f0, f1, u0, u1]) = self.previous_ends {
+                // The first spring pushes back on the top end, the last on the bottom end.
+                self.end_work_j +=
+                    0.5 * (f0 + ends[0]) * (ends[2] - u0) - 0.5 * (f1 + ends[1]) * (ends[3] - u1);
+            }
+            self.previous_ends = Some(ends);
             top_sum += self.forces[0];
             bottom_sum += self.forces[last - 1];
         }
@@ -164,6 +193,55 @@ impl ChainState {
             top_n: top_sum / substeps as f64,
             bottom_n: bottom_sum / substeps as f64,
         }
+    }
+
+    /// The work the end nodes have done on the chain so far, J (trapezoidal in the end
+    /// springs' forces over the ends' displacements, sub-step by sub-step).
+    pub fn end_work_j(&self) -> f64 {
+        self.end_work_j
+    }
+
+    /// The energy stored in the chain at the last sub-step whose forces were evaluated, J:
+    /// the interior nodes' product-form kinetic energy `m v_(j-1/2) v_(j+1/2) / 2`, the
+    /// springs' elastic energy, the Maxwell branches' `s^2 / (2 k_j)`, and the interior
+    /// nodes' gravitational energy from the unloaded state. Before the first sub-step, that
+    /// of the present state.
+    pub fn stored_energy_j(&self) -> f64 {
+        let n = self.u_m.len();
+        let last = n - 1;
+        // The state the last sub-step's forces came from: the drift and the kick undone.
+        let h = if self.previous_ends.is_some() {
+            self.branch_step_s
+        } else {
+            0.0
+        };
+        let u = |i: usize| {
+            if i == 0 || i == last {
+                self.u_m[i]
+            } else {
+                self.u_m[i] - h * self.v_m_s[i]
+            }
+        };
+        let mut e = 0.0;
+        for i in 1..last {
+            let m = 1.0 / self.inverse_mass[i];
+            let a = (self.forces[i - 1] - self.forces[i]) * self.inverse_mass[i]
+                + self.gravity_axial_m_s2;
+            let v = self.v_m_s[i];
+            e += 0.5 * m * v * (v - h * a) - m * self.gravity_axial_m_s2 * u(i);
+        }
+        for (i, k) in self.stiffness.iter().enumerate() {
+            e += 0.5 * k * (u(i) - u(i + 1)).powi(2);
+        }
+        for b in &self.branches {
+            for (s, t) in b.forces_n.iter().zip(&b.terms) {
+                if t.modulus_pa > 0.0 {
+                    // The lumped law's moduli are N/m.
+                    e += 0.5 * s * s / t.modulus_pa;
+                }
+            }
+        }
+        e
     }
 
     /// The first non-finite or out-of-bound interior node: `(node, displacement)`.

@@ -35,6 +35,7 @@
 
 mod chain;
 mod contact;
+mod energy;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -43,12 +44,14 @@ use rapier3d_f64::prelude::*;
 
 pub use chain::{ChainState, EndForces};
 pub use contact::SnubberState;
+use energy::{EnergyAccount, Totals};
 
 use crate::error::{Error, Result};
 use crate::linear::{BodyRest, LinearModel, RestState};
 use crate::model::{Body, Model, Receiver};
 use crate::record::{
-    BodySample, ChainInfo, ContactEvent, MountSample, Recorder, RunInfo, RunOutcome, Sample,
+    BodySample, ChainInfo, ContactEvent, EnergyBalance, MountSample, Recorder, RunInfo, RunOutcome,
+    Sample,
 };
 
 /// glam (rapier's math) from nalgebra. The only place the two meet.
@@ -112,6 +115,8 @@ pub struct Simulation<'m> {
     bottom_points: Vec<Vector3<f64>>,
     step_index: u64,
     last: StepOutputs,
+    /// The energy balance's running sums (docs/physics.md, section 14).
+    energy: EnergyAccount,
 }
 
 /// What one step computed, for the recorders and tests.
@@ -247,6 +252,10 @@ impl<'m> Simulation<'m> {
             bottom_points: Vec::with_capacity(model.mounts.len()),
             step_index: 0,
             last: StepOutputs::default(),
+            energy: EnergyAccount::new(match &model.receiver {
+                Receiver::Body { ground, .. } => ground.len(),
+                Receiver::Fixed => 0,
+            }),
         }
     }
 
@@ -325,6 +334,8 @@ impl<'m> Simulation<'m> {
         contacts.clear();
         let mut snubber_states = std::mem::take(&mut self.snubbers);
         let mut snubbers = snubber_states.iter_mut().peekable();
+        // The potential energy at this step's positions (docs/physics.md, section 14).
+        let mut potential_j = 0.0;
         for (mi, m) in model.mounts.iter().enumerate() {
             let d = m.direction.into_inner();
             let (top_ref, bottom_ref) = self.references[mi];
@@ -337,9 +348,11 @@ impl<'m> Simulation<'m> {
             let bottom = ((pr - bottom_ref).dot(&d), vr.dot(&d));
             let ends = self.chains[mi].advance(top, bottom, h, substeps);
             // The snubber acts between the attachment points, in parallel with the chain.
-            let stop = snubbers
-                .next_if(|s| s.mount() == mi)
-                .map(|s| s.step(t, top.0 - bottom.0, top.1 - bottom.1, &mut contacts));
+            let stop = snubbers.next_if(|s| s.mount() == mi).map(|s| {
+                let f = s.step(t, top.0 - bottom.0, top.1 - bottom.1, &mut contacts);
+                potential_j += s.stored_energy_j();
+                f
+            });
             let stop_n = stop.unwrap_or(0.0);
             add(
                 true,
@@ -350,6 +363,8 @@ impl<'m> Simulation<'m> {
             );
             let delta = (pe - top_ref) - (pr - bottom_ref);
             let lateral = m.lateral_force_n(&delta);
+            potential_j +=
+                0.5 * m.lateral_stiffness_n_m * (delta - d * delta.dot(&d)).norm_squared();
             add(true, lateral, pe, &mut engine_wrench, &mut receiver_wrench);
             if self.receiver.is_some() {
                 add(
@@ -377,11 +392,30 @@ impl<'m> Simulation<'m> {
         drop(snubbers);
         self.snubbers = snubber_states;
         if let (Receiver::Body { body, ground }, Some(r)) = (&model.receiver, self.receiver) {
-            for g in ground {
+            for (i, g) in ground.iter().enumerate() {
                 let (p, v) = self.point_state(r, &g.point_m);
                 let delta = p - body.world_point(&g.point_m);
                 let f = g.force_n(&delta, &v);
                 add(false, f, p, &mut engine_wrench, &mut receiver_wrench);
+                potential_j += 0.5 * delta.component_mul(&delta).dot(&g.stiffness_n_m);
+                self.energy
+                    .add_ground(i, p, -v.component_mul(&g.damping_n_s_m));
+            }
+        }
+        for (h, body) in [
+            (Some(self.engine), Some(&model.engine)),
+            (
+                self.receiver,
+                match &model.receiver {
+                    Receiver::Body { body, .. } => Some(body),
+                    Receiver::Fixed => None,
+                },
+            ),
+        ] {
+            if let (Some(h), Some(body)) = (h, body) {
+                let b = &self.bodies[h];
+                let com = to_na(b.center_of_mass());
+                potential_j -= b.mass() * model.gravity_m_s2.dot(&(com - body.world_com()));
             }
         }
         let (theta, omega, omega_dot) = model.speed.state(t);
@@ -389,14 +423,25 @@ impl<'m> Simulation<'m> {
         let engine_pose = *self.bodies[self.engine].position();
         let mut rotor_forces = std::mem::take(&mut self.last.rotor_forces_n);
         rotor_forces.clear();
+        let mut input = Wrench::default();
         for r in &model.rotors {
             let f = engine_rotation * r.force_n(theta, omega, omega_dot);
             let p = to_na(engine_pose.transform_point(to_glam(&r.point_m)));
             add(true, f, p, &mut engine_wrench, &mut receiver_wrench);
+            add(true, f, p, &mut input, &mut receiver_wrench);
             rotor_forces.push([f.x, f.y, f.z]);
         }
         let engine_torque = engine_rotation * model.engine_torque_n_m(t, theta, omega);
         engine_wrench.torque += engine_torque;
+        input.torque += engine_torque;
+        // The engine moved by dt times its present velocities from the last step's positions.
+        let engine_body = &self.bodies[self.engine];
+        self.energy.add_input(
+            input.force,
+            input.torque,
+            to_na(engine_body.linvel()) * dt,
+            to_na(engine_body.angvel()) * dt,
+        );
 
         // Each body's forces go to rapier as their sum and their moment about its centre of
         // mass, the same sums rapier's `add_force_at_point` would make one force at a time.
@@ -442,6 +487,17 @@ impl<'m> Simulation<'m> {
             contacts,
         };
 
+        // The velocities before the step, for the product-form kinetic energy.
+        let before = [Some(self.engine), self.receiver].map(|h| {
+            h.map(|h| {
+                let b = &self.bodies[h];
+                let w = b.angvel();
+                (
+                    to_na(b.linvel()),
+                    to_na(b.mass_properties().effective_angular_inertia() * w),
+                )
+            })
+        });
         self.pipeline.step(
             to_glam(&model.gravity_m_s2),
             &self.params,
@@ -457,8 +513,45 @@ impl<'m> Simulation<'m> {
             &(),
             &(),
         );
+        let mut kinetic_j = 0.0;
+        for (h, v) in [Some(self.engine), self.receiver].into_iter().zip(before) {
+            if let (Some(h), Some((v, iw))) = (h, v) {
+                let b = &self.bodies[h];
+                kinetic_j +=
+                    0.5 * (b.mass() * v.dot(&to_na(b.linvel())) + iw.dot(&to_na(b.angvel())));
+            }
+        }
+        self.energy.body_kinetic_j = kinetic_j;
+        self.energy.peak_kinetic_j = self.energy.peak_kinetic_j.max(kinetic_j);
+        self.energy.body_potential_j = potential_j;
         self.step_index += 1;
+        if self.step_index == 1 {
+            self.energy.start = Some(self.energy_totals());
+        }
         self.check(t + dt)
+    }
+
+    /// The running sums and the stored energy at the instant of the last step.
+    fn energy_totals(&self) -> Totals {
+        let chain_stored_j: f64 = self.chains.iter().map(|c| c.stored_energy_j()).sum();
+        Totals {
+            time_s: self.step_index.saturating_sub(1) as f64 * self.model.time.dt_s,
+            input_work_j: self.energy.input_work_j,
+            chain_end_work_j: self.chains.iter().map(|c| c.end_work_j()).sum(),
+            chain_stored_j,
+            snubbers_j: self.snubbers.iter().map(|s| s.dissipated_j()).sum(),
+            ground_j: self.energy.ground_j,
+            stored_j: chain_stored_j + self.energy.body_kinetic_j + self.energy.body_potential_j,
+        }
+    }
+
+    /// The energy balance from the start to the instant of the last step (docs/physics.md,
+    /// section 14); all zero before the first step.
+    pub fn energy_balance(&self) -> EnergyBalance {
+        match &self.energy.start {
+            Some(start) => self.energy.balance(start, &self.energy_totals()),
+            None => EnergyBalance::default(),
+        }
     }
 
     fn body_sample(&self, handle: RigidBodyHandle, wrench: &Wrench) -> BodySample {
@@ -726,6 +819,8 @@ pub struct RunStats {
     pub samples: u64,
     /// Simulated time reached, s.
     pub time_s: f64,
+    /// The energy balance from the start to the last step.
+    pub energy: EnergyBalance,
 }
 
 /// The run's metadata for the recorders.
@@ -874,9 +969,14 @@ fn drive(
             }
         }
     }
+    let energy = sim.energy_balance();
+    for r in recorders.iter_mut() {
+        r.energy(&energy)?;
+    }
     Ok(RunStats {
         steps,
         samples,
         time_s: sim.time_s(),
+        energy,
     })
 }
