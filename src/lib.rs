@@ -30,7 +30,9 @@
 //!   [`study::orders::OrderCuts`], [`study::FrfReport`], [`study::SteadySweep`],
 //!   [`study::ModesReport`], [`study::Comparison`] and the regression
 //!   [`study::Baseline`];
-//! - [`design`]: design studies (spec, candidates, objectives, search, explanation);
+//! - [`design`]: design studies (spec, candidates, objectives, search, explanation), the
+//!   workflow both share ([`design::workflow`]) and their reports, [`design::Study`] and
+//!   [`design::placement::PlacementStudy`], with their text ([`design::report`]);
 //! - [`plot`]: the figures;
 //! - [`progress`]: the progress a long workflow reports to its caller;
 //! - [`cli`]: the command line, one file per subcommand;

@@ -9,6 +9,7 @@ mod design;
 mod disorder;
 mod frf;
 mod material;
+mod merge;
 mod modes;
 mod orders;
 mod output;
@@ -55,7 +56,7 @@ pub enum Command {
     /// stop bands.
     Design(design::DesignArgs),
     /// Combine the outputs of a study run in shards (`--shard I/N`).
-    Merge(design::MergeArgs),
+    Merge(merge::MergeArgs),
     /// Randomly perturbed mounts: transmissibility percentiles and the localisation factor.
     Disorder(disorder::DisorderArgs),
     /// The material laws of a mount: Prony terms, E'(f) and eta(f) against the fit's target.
@@ -95,7 +96,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Compare(args) => compare::run_compare(&args)?,
         Command::Check(args) => return Ok(compare::run_check(&args)?),
         Command::Design(args) => design::run(&args)?,
-        Command::Merge(args) => design::run_merge(&args)?,
+        Command::Merge(args) => merge::run(&args)?,
         Command::Disorder(args) => disorder::run(&args)?,
         Command::Material(args) => material::run(&args)?,
         Command::Orders(args) => {

@@ -109,6 +109,27 @@ pub struct Violation {
     pub excess: f64,
 }
 
+impl Violation {
+    /// `constraints.NAME`, broken when `value` is above its `limit` (if it has one).
+    pub fn above(name: &str, value: f64, limit: Option<f64>) -> Option<Violation> {
+        let limit = limit?;
+        (value > limit).then(|| Violation {
+            constraint: format!("constraints.{name}"),
+            value,
+            limit,
+            excess: value / limit - 1.0,
+        })
+    }
+}
+
+/// `constraints.NAME (value of limit)` when `value` lies within `slack` (relative) of its
+/// upper `limit`, if it has one: a binding constraint.
+pub fn near_limit(name: &str, value: f64, limit: Option<f64>, slack: f64) -> Option<String> {
+    let limit = limit?;
+    (value >= limit * (1.0 - slack))
+        .then(|| format!("constraints.{name} ({value:.4} of {limit:.4})"))
+}
+
 /// Decodes unit coordinates `x` into a design. A length solved from the static stiffness
 /// is clamped into its bounds; the returned violation says by how much it had to be.
 pub fn decode(problem: &DesignProblem, x: &[f64]) -> (Design, Option<Violation>) {
@@ -332,16 +353,7 @@ pub fn properties(mount: &Mount, linear: &LinearModel) -> Result<Properties> {
 pub fn violations(c: &Constraints, p: &Properties) -> Vec<Violation> {
     let mut out = Vec::new();
     let mut above = |name: &str, value: f64, limit: Option<f64>| {
-        if let Some(limit) = limit {
-            if value > limit {
-                out.push(Violation {
-                    constraint: format!("constraints.{name}"),
-                    value,
-                    limit,
-                    excess: value / limit - 1.0,
-                });
-            }
-        }
+        out.extend(Violation::above(name, value, limit))
     };
     above(
         "max_static_deflection_m",
@@ -386,11 +398,7 @@ pub fn violations(c: &Constraints, p: &Properties) -> Vec<Violation> {
 pub fn binding(c: &Constraints, p: &Properties, slack: f64) -> Vec<String> {
     let mut out = Vec::new();
     let mut near = |name: &str, value: f64, limit: Option<f64>| {
-        if let Some(limit) = limit {
-            if value >= limit * (1.0 - slack) {
-                out.push(format!("constraints.{name} ({value:.4} of {limit:.4})"));
-            }
-        }
+        out.extend(near_limit(name, value, limit, slack));
     };
     near(
         "max_static_deflection_m",

@@ -35,15 +35,19 @@
 //!
 //! [`Study::conclude`] takes the evaluated starts to the verdict (refinement, ranking,
 //! confirmation, explanation), and [`Study::scene`] writes the spec's scene around the
-//! winner.
+//! winner. The steps both kinds of study share (a shard's starts, the merged starts read
+//! back and checked, the written scene's steps and reload) are [`workflow`]'s, through the
+//! [`StudyProblem`] each problem implements; [`report`] renders either study as text.
 
 pub mod candidate;
 pub mod explain;
 pub mod objective;
 pub mod placement;
+pub mod report;
 pub mod search;
 pub mod spec;
 pub mod study;
+pub mod workflow;
 
 pub use candidate::{first_surge_hz, Design, Properties, Violation};
 pub use objective::{adaptive_rpm_grid, stop_band_coverage, uniform_rpm_grid, RpmCurve};
@@ -52,4 +56,7 @@ pub use search::{
     Candidates, Evaluation, MergeError, Shard, ShardError,
 };
 pub use spec::{read_design_spec, DesignProblem, DesignSpecFile, Objective};
-pub use study::{read_candidates, Scored, Study};
+pub use study::{Scored, Study};
+pub use workflow::{
+    check_written_scene, evaluate_shard, path_from_scene, read_whole_study, StudyProblem,
+};

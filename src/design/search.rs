@@ -2,8 +2,6 @@
 //! (and splittable into shards), then Nelder-Mead (argmin) from the best distinct starts
 //! over their continuous variables, with the cell count and materials held.
 
-use argmin::core::{CostFunction, Executor, State};
-use argmin::solver::neldermead::NelderMead;
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -11,11 +9,12 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::candidate::{
-    continuous_coordinates, decode, dimensions, linear_about_rest, model_with_mount, properties,
-    violations, Design, Properties, Violation,
+    continuous_coordinates, decode, linear_about_rest, model_with_mount, properties, violations,
+    Design, Properties, Violation,
 };
 use super::objective::objective_value;
 use super::spec::DesignProblem;
+use super::workflow::{nelder_mead, penalised_cost};
 use crate::error::{Error, Result};
 use crate::linear::LinearModel;
 use crate::scene::MountFile;
@@ -301,28 +300,7 @@ pub fn evaluate_starts(
     shard: Shard,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Candidates> {
-    let n = problem.search.samples;
-    let points = latin_hypercube(n, dimensions(problem), problem.search.seed);
-    let starts: Vec<(usize, Evaluation)> = points
-        .into_par_iter()
-        .enumerate()
-        .filter(|(i, _)| shard.owns(*i))
-        .map(|(i, x)| {
-            let e = evaluate_point(problem, format!("start {i}"), x, false);
-            progress();
-            (i, e)
-        })
-        .collect();
-    Ok(Candidates {
-        spec: serde_json::to_value(&problem.spec).map_err(|e| Error::Write {
-            path: problem.spec_path.clone(),
-            reason: e.to_string(),
-        })?,
-        samples: n,
-        shards: vec![shard.index],
-        shard_count: shard.count,
-        starts,
-    })
+    super::workflow::sample_shard(problem, shard, progress)
 }
 
 /// Combines shard outputs: the same spec and sample count, each shard once, all shards
@@ -423,42 +401,6 @@ pub fn merge<E: Clone>(parts: Vec<(String, Candidates<E>)>) -> Result<Candidates
     })
 }
 
-/// The penalised cost Nelder-Mead minimises over the continuous coordinates.
-struct Refinement<'a> {
-    problem: &'a DesignProblem,
-    start: Vec<f64>,
-    free: Vec<usize>,
-}
-
-impl Refinement<'_> {
-    fn point(&self, y: &[f64]) -> Vec<f64> {
-        let mut x = self.start.clone();
-        for (&i, &v) in self.free.iter().zip(y) {
-            x[i] = v;
-        }
-        x
-    }
-}
-
-/// The weight of a unit relative constraint excess against the log of the objective.
-const PENALTY: f64 = 50.0;
-
-impl CostFunction for Refinement<'_> {
-    type Param = Vec<f64>;
-    type Output = f64;
-
-    fn cost(&self, y: &Self::Param) -> std::result::Result<f64, argmin::core::Error> {
-        let outside: f64 = y.iter().map(|v| (v - v.clamp(0.0, 1.0)).abs()).sum();
-        let e = evaluate_point(self.problem, String::new(), self.point(y), true);
-        let Some(objective) = e.objective else {
-            return Ok(1e6 + outside);
-        };
-        // The epsilon keeps a perfect stop-band coverage (objective 0) from outweighing any
-        // constraint excess.
-        Ok((objective + 1e-6).ln() + PENALTY * (e.total_excess() + outside))
-    }
-}
-
 /// Nelder-Mead from `start` (a feasible start's coordinates).
 fn refine_one(problem: &DesignProblem, origin: usize, start: &[f64]) -> Option<Evaluation> {
     let free = continuous_coordinates(problem);
@@ -466,27 +408,24 @@ fn refine_one(problem: &DesignProblem, origin: usize, start: &[f64]) -> Option<E
         return None;
     }
     let y0: Vec<f64> = free.iter().map(|&i| start[i]).collect();
-    let mut simplex = vec![y0.clone()];
-    for k in 0..y0.len() {
-        let mut y = y0.clone();
-        y[k] = if y[k] > 0.5 { y[k] - 0.05 } else { y[k] + 0.05 };
-        simplex.push(y);
-    }
-    let cost = Refinement {
-        problem,
-        start: start.to_vec(),
-        free: free.clone(),
+    // The continuous coordinates `y` put into the start's.
+    let point = |y: &[f64]| {
+        let mut x = start.to_vec();
+        for (&i, &v) in free.iter().zip(y) {
+            x[i] = v;
+        }
+        x
+    };
+    // The penalty's epsilon keeps a perfect stop-band coverage (objective 0) from
+    // outweighing any constraint excess.
+    let cost = |y: &[f64]| {
+        let e = evaluate_point(problem, String::new(), point(y), true);
+        penalised_cost(y, e.objective, e.total_excess(), 1e-6)
     };
     let origin_text = format!("refined from start {origin}");
-    let outcome = NelderMead::new(simplex)
-        .with_sd_tolerance(1e-6)
-        .and_then(|solver| {
-            Executor::new(cost, solver)
-                .configure(|s| s.max_iters(problem.search.iterations))
-                .run()
-        });
-    let result = match outcome {
-        Ok(result) => result,
+    let outcome = nelder_mead(&y0, 1e-6, problem.search.iterations, cost);
+    let best = match outcome {
+        Ok(best) => best,
         Err(e) => {
             // The start stays in the ranking on its own; this record says why it has no
             // refinement (it counts as not evaluated, so it cannot win).
@@ -498,7 +437,7 @@ fn refine_one(problem: &DesignProblem, origin: usize, start: &[f64]) -> Option<E
     };
     // No best point only when no iteration ran (a spec with zero iterations): then there is
     // no refinement to report.
-    let best = result.state().get_best_param()?.clone();
+    let best = best?;
     let mut x = start.to_vec();
     for (&i, &v) in free.iter().zip(&best) {
         x[i] = v.clamp(0.0, 1.0);
@@ -585,45 +524,7 @@ pub fn evaluate_baselines(problem: &DesignProblem) -> Vec<Evaluation> {
         .collect()
 }
 
-/// A total order of rank keys (feasibility class, then value by `total_cmp`).
-fn compare_keys(a: (u8, f64), b: (u8, f64)) -> std::cmp::Ordering {
-    a.0.cmp(&b.0).then(a.1.total_cmp(&b.1))
-}
-
 /// Sorts evaluations best first.
 pub fn rank(evaluations: &mut [Evaluation]) {
-    evaluations.sort_by(|a, b| compare_keys(a.rank_key(), b.rank_key()));
-}
-
-/// The constraint that binds when no start is feasible: the one the fewest starts meet,
-/// and the least excess any start has on it.
-pub fn binding_when_infeasible(candidates: &Candidates) -> Option<(String, usize, f64)> {
-    let mut counts: std::collections::BTreeMap<String, (usize, f64)> = Default::default();
-    for (_, e) in candidates.starts.iter().filter(|(_, e)| e.error.is_none()) {
-        for v in &e.violations {
-            let entry = counts
-                .entry(v.constraint.clone())
-                .or_insert((0, f64::INFINITY));
-            entry.0 += 1;
-            entry.1 = entry.1.min(v.excess);
-        }
-    }
-    counts
-        .into_iter()
-        .max_by_key(|(_, (n, _))| *n)
-        .map(|(c, (n, least))| (c, n, least))
-}
-
-/// The most common reason a start could not be evaluated, and how many starts it stopped.
-pub fn most_common_error(candidates: &Candidates) -> Option<(String, usize)> {
-    let mut counts: std::collections::BTreeMap<&str, usize> = Default::default();
-    for (_, e) in &candidates.starts {
-        if let Some(err) = &e.error {
-            *counts.entry(err.as_str()).or_default() += 1;
-        }
-    }
-    counts
-        .into_iter()
-        .max_by_key(|(_, n)| *n)
-        .map(|(e, n)| (e.to_string(), n))
+    super::workflow::rank(evaluations);
 }

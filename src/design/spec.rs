@@ -282,6 +282,72 @@ pub struct DesignProblem {
 /// The most Latin-hypercube samples a spec may ask for.
 pub const MAX_SAMPLES: usize = 100_000;
 
+/// The checks both kinds of spec (a cell design's, a placement's) make, each error naming
+/// the spec file and the field.
+pub(crate) struct SpecChecks<'a> {
+    path: &'a Path,
+}
+
+impl<'a> SpecChecks<'a> {
+    /// The checks of the spec read from `path`.
+    pub(crate) fn new(path: &'a Path) -> Self {
+        SpecChecks { path }
+    }
+
+    /// The error of `field`.
+    pub(crate) fn error(&self, field: &str, reason: String) -> Error {
+        Error::field(self.path, field, reason)
+    }
+
+    /// A number that must be positive and finite.
+    pub(crate) fn positive(&self, field: &str, v: f64) -> Result<f64> {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(self.error(field, format!("must be positive and finite (got {v})")))
+        }
+    }
+
+    /// An optional limit `constraints.NAME`, positive and finite where given.
+    pub(crate) fn optional_limit(&self, name: &str, v: Option<f64>) -> Result<Option<f64>> {
+        v.map(|x| self.positive(&format!("constraints.{name}"), x))
+            .transpose()
+    }
+
+    /// The search's numbers of start samples, Nelder-Mead iterations and refinements.
+    pub(crate) fn search_counts(
+        &self,
+        samples: usize,
+        iterations: u64,
+        refine: usize,
+    ) -> Result<()> {
+        if samples == 0 || samples > MAX_SAMPLES {
+            return Err(self.error(
+                "search.samples",
+                format!("must lie in 1..={MAX_SAMPLES} (got {samples})"),
+            ));
+        }
+        if iterations > 10_000 {
+            return Err(self.error(
+                "search.iterations",
+                format!("at most 10000 (got {iterations})"),
+            ));
+        }
+        if refine > 64 {
+            return Err(self.error("search.refine", format!("at most 64 (got {refine})")));
+        }
+        Ok(())
+    }
+
+    /// The spec's scene `file` (beside the spec), loaded and checked, and as written.
+    pub(crate) fn scene(&self, file: &str) -> Result<(PathBuf, crate::CheckedScene, SceneFile)> {
+        let scene_path = crate::scene::resolve_beside(self.path, file);
+        let checked = crate::load(&scene_path).map_err(|e| e.read_as("scene", self.path))?;
+        let scene: SceneFile = crate::scene::parse_json(&scene_path, &checked.text)?;
+        Ok((scene_path, checked, scene))
+    }
+}
+
 /// Reads and checks a design spec. Every error names the spec file and the field.
 pub fn read_design_spec(path: &Path) -> Result<DesignProblem> {
     let spec: DesignSpecFile = read_json(path)?;
@@ -291,14 +357,9 @@ pub fn read_design_spec(path: &Path) -> Result<DesignProblem> {
 impl DesignProblem {
     /// Checks a parsed spec read from `path`.
     pub fn from_spec(path: &Path, spec: DesignSpecFile) -> Result<DesignProblem> {
-        let err = |field: &str, reason: String| Error::field(path, field, reason);
-        let positive = |field: &str, v: f64| -> Result<f64> {
-            if v.is_finite() && v > 0.0 {
-                Ok(v)
-            } else {
-                Err(err(field, format!("must be positive and finite (got {v})")))
-            }
-        };
+        let checks = SpecChecks::new(path);
+        let err = |field: &str, reason: String| checks.error(field, reason);
+        let positive = |field: &str, v: f64| checks.positive(field, v);
         let bounds = |field: &str, b: [f64; 2]| -> Result<(f64, f64)> {
             positive(&format!("{field}[0]"), b[0])?;
             positive(&format!("{field}[1]"), b[1])?;
@@ -321,13 +382,13 @@ impl DesignProblem {
             Ok((b[0], b[1]))
         };
 
-        let scene_path = crate::scene::resolve_beside(path, &spec.scene);
-        let crate::CheckedScene {
-            model: scene_model,
-            text: scene_text,
-            ..
-        } = crate::load(&scene_path).map_err(|e| e.read_as("scene", path))?;
-        let scene: SceneFile = crate::scene::parse_json(&scene_path, &scene_text)?;
+        let (
+            scene_path,
+            crate::CheckedScene {
+                model: scene_model, ..
+            },
+            scene,
+        ) = checks.scene(&spec.scene)?;
         check_mounts_in_line(path, &scene_path, &scene)?;
 
         let mut baselines = Vec::new();
@@ -451,10 +512,7 @@ impl DesignProblem {
                 ));
             }
         }
-        let optional = |field: &str, v: Option<f64>| -> Result<Option<f64>> {
-            v.map(|x| positive(&format!("constraints.{field}"), x))
-                .transpose()
-        };
+        let optional = |field: &str, v: Option<f64>| checks.optional_limit(field, v);
         let constraints = Constraints {
             static_stiffness,
             max_static_deflection_m: optional(
@@ -537,24 +595,7 @@ impl DesignProblem {
             }
         };
         let s = &spec.search;
-        if s.samples == 0 || s.samples > MAX_SAMPLES {
-            return Err(err(
-                "search.samples",
-                format!("must lie in 1..={MAX_SAMPLES} (got {})", s.samples),
-            ));
-        }
-        if s.iterations > 10_000 {
-            return Err(err(
-                "search.iterations",
-                format!("at most 10000 (got {})", s.iterations),
-            ));
-        }
-        if s.refine > 64 {
-            return Err(err(
-                "search.refine",
-                format!("at most 64 (got {})", s.refine),
-            ));
-        }
+        checks.search_counts(s.samples, s.iterations, s.refine)?;
         positive("search.base_step_rpm", s.base_step_rpm)?;
         positive("search.confirm_step_rpm", s.confirm_step_rpm)?;
         if s.points_per_half_width == 0 || s.points_per_half_width > 64 {

@@ -5,24 +5,20 @@
 //! [`Study::conclude`] is the workflow; the command line only evaluates the starts (or reads
 //! them), calls it, and writes what it returns.
 
-use std::path::Path;
-
 use serde::Serialize;
 
 use super::candidate::{
-    binding, dimensions, linear_about_rest, model_with_mount, scene_with_mount, variables_at_bounds,
+    binding, linear_about_rest, model_with_mount, scene_with_mount, variables_at_bounds,
 };
 use super::explain::{comparison, dynamics, order_ranges, MountDynamics, OrderRange};
 use super::objective::{adaptive_rpm_grid, grid_reach_hz, resonances, uniform_rpm_grid, RpmCurve};
-use super::search::{
-    binding_when_infeasible, evaluate_baselines, most_common_error, rank, refine,
-    refinement_starts, Candidates, Evaluation,
-};
+use super::search::{evaluate_baselines, rank, refine, refinement_starts, Candidates, Evaluation};
 use super::spec::{DesignProblem, Objective};
+use super::workflow::{binding_when_infeasible, keep_steps_stable, most_common_error};
 use crate::error::{Error, Result};
 use crate::linear::LinearModel;
 use crate::progress::Progress;
-use crate::scene::{read_json, MountFile, SceneFile};
+use crate::scene::{MountFile, SceneFile};
 
 /// An evaluation with its objective confirmed on the fine uniform rpm grid.
 #[derive(Debug, Clone, Serialize)]
@@ -271,14 +267,7 @@ impl Study {
             m.mount_file = Some(mount_file.to_string());
         }
         let (_, model) = model_with_mount(problem, &self.best_mount)?;
-        let (body_dt, chain_dt) = LinearModel::assemble(&model).stable_steps()?;
-        if scene.time.dt_s > 0.9 * body_dt {
-            let per_sample = (1.0 / (scene.time.record_rate_hz * 0.9 * body_dt)).ceil();
-            scene.time.dt_s = 1.0 / (scene.time.record_rate_hz * per_sample);
-        }
-        if scene.time.chain_substep_max_s > 0.9 * chain_dt {
-            scene.time.chain_substep_max_s = crate::round_down(0.9 * chain_dt, 2);
-        }
+        keep_steps_stable(&mut scene, &model)?;
         Ok(scene)
     }
 }
@@ -293,8 +282,8 @@ fn no_feasible_start(problem: &DesignProblem, candidates: &Candidates) -> Error 
         .filter(|(_, e)| e.error.is_none())
         .count();
     let (field, reason) = match (
-        binding_when_infeasible(candidates),
-        most_common_error(candidates),
+        binding_when_infeasible(&candidates.starts),
+        most_common_error(&candidates.starts),
     ) {
         (Some((constraint, broken, least)), _) if evaluated > 0 => (
             constraint.clone(),
@@ -341,62 +330,4 @@ fn confirmed_curve(problem: &DesignProblem, mount: &MountFile) -> Result<Option<
     grid.sort_by(f64::total_cmp);
     grid.dedup();
     Ok(Some(RpmCurve::new(&linear, &model, grid, orders)))
-}
-
-/// Reads a candidates file (a merged shard output) and checks that it is a whole study of
-/// this spec: the same spec, the same number of starts, every shard, each start in place.
-pub fn read_candidates(path: &Path, problem: &DesignProblem) -> Result<Candidates> {
-    let c: Candidates = read_json(path)?;
-    let spec = serde_json::to_value(&problem.spec).map_err(|e| Error::Write {
-        path: path.to_path_buf(),
-        reason: e.to_string(),
-    })?;
-    if c.spec != spec {
-        return Err(Error::field(
-            path,
-            "spec",
-            format!(
-                "these starts were evaluated for another spec than {}",
-                problem.spec_path.display()
-            ),
-        ));
-    }
-    if c.samples != problem.search.samples {
-        return Err(Error::field(
-            path,
-            "samples",
-            format!(
-                "{} starts, but the study has {}",
-                c.samples, problem.search.samples
-            ),
-        ));
-    }
-    if c.shards.len() != c.shard_count || c.starts.len() != c.samples {
-        return Err(Error::field(
-            path,
-            "shards",
-            format!(
-                "holds {} of {} shards ({} of {} starts): merge every shard first",
-                c.shards.len(),
-                c.shard_count,
-                c.starts.len(),
-                c.samples
-            ),
-        ));
-    }
-    let dims = dimensions(problem);
-    for (k, (i, e)) in c.starts.iter().enumerate() {
-        if *i != k || e.x.len() != dims || !e.x.iter().all(|v| (0.0..=1.0).contains(v)) {
-            return Err(Error::field(
-                path,
-                format!("starts[{k}]"),
-                format!(
-                    "is not start {k} of this study (index {i}, {} coordinates in [0, 1] expected, {} given)",
-                    dims,
-                    e.x.len()
-                ),
-            ));
-        }
-    }
-    Ok(c)
 }

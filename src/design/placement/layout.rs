@@ -454,16 +454,7 @@ pub fn violations(problem: &PlacementProblem, p: &PlacementProperties) -> Vec<Vi
         ),
         ("max_diameter_m", p.max_diameter_m, c.max_diameter_m),
     ] {
-        if let Some(limit) = limit {
-            if value > limit {
-                out.push(Violation {
-                    constraint: format!("constraints.{name}"),
-                    value,
-                    limit,
-                    excess: value / limit - 1.0,
-                });
-            }
-        }
+        out.extend(Violation::above(name, value, limit));
     }
     out
 }

@@ -16,7 +16,7 @@
 //! to keep clear of) and the static constraints are met or missed with a relative excess;
 //! the objective is the roll mode's impurity `1 - s`, or one mode's `|ln(f / target)|`. The
 //! search ([`study`]) is the cell design's: a Latin-hypercube start over the variables,
-//! shardable, then Nelder-Mead (argmin) from the best feasible starts on
+//! shardable (the shared [`super::workflow`]), then Nelder-Mead (argmin) from the best feasible starts on
 //! `ln(objective) + 50 x (relative excess)`.
 
 pub mod layout;
@@ -28,4 +28,4 @@ pub use layout::{
     PlacementProperties, RollMode,
 };
 pub use spec::{is_placement_spec, read_placement_spec, PlacementProblem, PlacementSpecFile};
-pub use study::{evaluate_placement_starts, read_placement_candidates, PlacementStudy};
+pub use study::PlacementStudy;

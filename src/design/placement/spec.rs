@@ -27,6 +27,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::design::spec::SpecChecks;
 use crate::error::{Error, Result};
 use crate::scene::{read_json, read_mount, MountFile, ReceiverSpec, SceneFile};
 
@@ -334,7 +335,8 @@ fn mode_index(name: &str) -> Option<ModeIndex> {
 impl PlacementProblem {
     /// Checks a parsed spec read from `path`.
     pub fn from_spec(path: &Path, spec: PlacementSpecFile) -> Result<PlacementProblem> {
-        let err = |field: &str, reason: String| Error::field(path, field, reason);
+        let checks = SpecChecks::new(path);
+        let err = |field: &str, reason: String| checks.error(field, reason);
         let finite = |field: &str, v: f64| -> Result<f64> {
             if v.is_finite() {
                 Ok(v)
@@ -342,13 +344,7 @@ impl PlacementProblem {
                 Err(err(field, format!("must be finite (got {v})")))
             }
         };
-        let positive = |field: &str, v: f64| -> Result<f64> {
-            if v.is_finite() && v > 0.0 {
-                Ok(v)
-            } else {
-                Err(err(field, format!("must be positive and finite (got {v})")))
-            }
-        };
+        let positive = |field: &str, v: f64| checks.positive(field, v);
         let bounds = |field: &str, b: [f64; 2]| -> Result<(f64, f64)> {
             finite(&format!("{field}[0]"), b[0])?;
             finite(&format!("{field}[1]"), b[1])?;
@@ -361,11 +357,7 @@ impl PlacementProblem {
             Ok((b[0], b[1]))
         };
 
-        let scene_path = crate::scene::resolve_beside(path, &spec.scene);
-        let crate::CheckedScene {
-            text: scene_text, ..
-        } = crate::load(&scene_path).map_err(|e| e.read_as("scene", path))?;
-        let scene: SceneFile = crate::scene::parse_json(&scene_path, &scene_text)?;
+        let (scene_path, _, scene) = checks.scene(&spec.scene)?;
         let mut mount_files = Vec::new();
         for (i, m) in scene.mounts.iter().enumerate() {
             let file = match (&m.mount, &m.mount_file) {
@@ -572,10 +564,7 @@ impl PlacementProblem {
         }
 
         let c = &spec.constraints;
-        let optional = |name: &str, v: Option<f64>| -> Result<Option<f64>> {
-            v.map(|x| positive(&format!("constraints.{name}"), x))
-                .transpose()
-        };
+        let optional = |name: &str, v: Option<f64>| checks.optional_limit(name, v);
         let constraints = PlacementConstraints {
             max_static_deflection_m: optional(
                 "max_static_deflection_m",
@@ -612,28 +601,7 @@ impl PlacementProblem {
         };
 
         let s = &spec.search;
-        if s.samples == 0 || s.samples > super::super::spec::MAX_SAMPLES {
-            return Err(err(
-                "search.samples",
-                format!(
-                    "must lie in 1..={} (got {})",
-                    super::super::spec::MAX_SAMPLES,
-                    s.samples
-                ),
-            ));
-        }
-        if s.iterations > 10_000 {
-            return Err(err(
-                "search.iterations",
-                format!("at most 10000 (got {})", s.iterations),
-            ));
-        }
-        if s.refine > 64 {
-            return Err(err(
-                "search.refine",
-                format!("at most 64 (got {})", s.refine),
-            ));
-        }
+        checks.search_counts(s.samples, s.iterations, s.refine)?;
 
         Ok(PlacementProblem {
             spec_path: path.to_path_buf(),

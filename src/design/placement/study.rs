@@ -1,147 +1,37 @@
-//! A whole placement study: the starts (sharded like a cell design's), the refinement of the
-//! best feasible ones by Nelder-Mead, the ranking, the comparison with the scene's own
+//! A whole placement study: from the starts (evaluated per shard by the workflow the cell
+//! design shares, [`crate::design::workflow`]), the refinement of the best feasible ones by
+//! Nelder-Mead, the ranking, the comparison with the scene's own
 //! placement and the explanation, and the scene that carries the winner.
 
-use std::path::Path;
-
-use argmin::core::{CostFunction, Executor, State};
-use argmin::solver::neldermead::NelderMead;
 use rayon::prelude::*;
 use serde::Serialize;
 
 use super::layout::{evaluate, evaluate_point, MountPlacement, PlacementEvaluation};
 use super::spec::{PlacementObjective, PlacementProblem, VariableKind, MODE_NAMES};
-use crate::design::search::{latin_hypercube, Candidates, Shard};
+use crate::design::candidate::near_limit;
+use crate::design::search::Candidates;
+use crate::design::workflow::{
+    binding_when_infeasible, keep_steps_stable, most_common_error, nelder_mead, penalised_cost,
+    rank,
+};
 use crate::error::{Error, Result};
-use crate::linear::LinearModel;
 use crate::progress::Progress;
-use crate::scene::{read_json, SceneFile};
-
-/// The weight of a unit relative excess against the log of the objective, as in the cell
-/// design's refinement.
-const PENALTY: f64 = 50.0;
+use crate::scene::SceneFile;
 
 /// Keeps `ln` of an objective that reaches zero (a perfectly decoupled roll mode, a mode
 /// exactly on its target) finite: far below any share the eigen solver resolves.
 const FLOOR: f64 = 1e-14;
 
-/// Evaluates the starts of `shard` in parallel; `progress` is called once per start.
-pub fn evaluate_placement_starts(
-    problem: &PlacementProblem,
-    shard: Shard,
-    progress: &(dyn Fn() + Sync),
-) -> Result<Candidates<PlacementEvaluation>> {
-    let n = problem.search.samples;
-    let points = latin_hypercube(n, problem.dimensions(), problem.search.seed);
-    let starts: Vec<(usize, PlacementEvaluation)> = points
-        .into_par_iter()
-        .enumerate()
-        .filter(|(i, _)| shard.owns(*i))
-        .map(|(i, x)| {
-            let e = evaluate_point(problem, format!("start {i}"), x);
-            progress();
-            (i, e)
-        })
-        .collect();
-    Ok(Candidates {
-        spec: spec_value(problem)?,
-        samples: n,
-        shards: vec![shard.index],
-        shard_count: shard.count,
-        starts,
-    })
-}
-
-fn spec_value(problem: &PlacementProblem) -> Result<serde_json::Value> {
-    serde_json::to_value(&problem.spec).map_err(|e| Error::Write {
-        path: problem.spec_path.clone(),
-        reason: e.to_string(),
-    })
-}
-
-/// Reads a merged candidates file and checks that it is a whole study of this spec.
-pub fn read_placement_candidates(
-    path: &Path,
-    problem: &PlacementProblem,
-) -> Result<Candidates<PlacementEvaluation>> {
-    let c: Candidates<PlacementEvaluation> = read_json(path)?;
-    if c.spec != spec_value(problem)? {
-        return Err(Error::field(
-            path,
-            "spec",
-            format!(
-                "these starts were evaluated for another spec than {}",
-                problem.spec_path.display()
-            ),
-        ));
-    }
-    if c.samples != problem.search.samples
-        || c.shards.len() != c.shard_count
-        || c.starts.len() != c.samples
-    {
-        return Err(Error::field(
-            path,
-            "shards",
-            format!(
-                "holds {} of {} starts in {} of {} shards, the study has {}: merge every shard first",
-                c.starts.len(),
-                c.samples,
-                c.shards.len(),
-                c.shard_count,
-                problem.search.samples
-            ),
-        ));
-    }
-    let dims = problem.dimensions();
-    for (k, (i, e)) in c.starts.iter().enumerate() {
-        if *i != k || e.x.len() != dims || !e.x.iter().all(|v| (0.0..=1.0).contains(v)) {
-            return Err(Error::field(
-                path,
-                format!("starts[{k}]"),
-                format!("is not start {k} of this study's {dims}-dimensional unit hypercube"),
-            ));
-        }
-    }
-    Ok(c)
-}
-
-struct Refinement<'a> {
-    problem: &'a PlacementProblem,
-}
-
-impl CostFunction for Refinement<'_> {
-    type Param = Vec<f64>;
-    type Output = f64;
-
-    fn cost(&self, y: &Self::Param) -> std::result::Result<f64, argmin::core::Error> {
-        let outside: f64 = y.iter().map(|v| (v - v.clamp(0.0, 1.0)).abs()).sum();
-        let e = evaluate_point(self.problem, String::new(), y.clone());
-        let Some(objective) = e.objective else {
-            return Ok(1e6 + outside);
-        };
-        Ok((objective + FLOOR).ln() + PENALTY * (e.total_excess() + outside))
-    }
-}
-
 /// Nelder-Mead from a start, over every coordinate; the first simplex steps 0.05 of each
 /// range inward, as the cell design's does.
 fn refine_one(problem: &PlacementProblem, origin: usize, start: &[f64]) -> PlacementEvaluation {
-    let mut simplex = vec![start.to_vec()];
-    for k in 0..start.len() {
-        let mut y = start.to_vec();
-        y[k] = if y[k] > 0.5 { y[k] - 0.05 } else { y[k] + 0.05 };
-        simplex.push(y);
-    }
+    let cost = |y: &[f64]| {
+        let e = evaluate_point(problem, String::new(), y.to_vec());
+        penalised_cost(y, e.objective, e.total_excess(), FLOOR)
+    };
     let origin_text = format!("refined from start {origin}");
-    let outcome = NelderMead::new(simplex)
-        .with_sd_tolerance(1e-12)
-        .and_then(|solver| {
-            Executor::new(Refinement { problem }, solver)
-                .configure(|s| s.max_iters(problem.search.iterations))
-                .run()
-        });
-    match outcome {
-        Ok(result) => match result.state().get_best_param() {
+    match nelder_mead(start, 1e-12, problem.search.iterations, cost) {
+        Ok(best) => match best {
             Some(best) => {
                 let x: Vec<f64> = best.iter().map(|v| v.clamp(0.0, 1.0)).collect();
                 evaluate_point(problem, origin_text, x)
@@ -155,13 +45,6 @@ fn refine_one(problem: &PlacementProblem, origin: usize, start: &[f64]) -> Place
             failed
         }
     }
-}
-
-fn rank(evaluations: &mut [PlacementEvaluation]) {
-    evaluations.sort_by(|a, b| {
-        let (ka, kb) = (a.rank_key(), b.rank_key());
-        ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
-    });
 }
 
 /// What a placement study found. Its JSON form is what `mountsim design --json` prints for
@@ -291,14 +174,7 @@ impl PlacementStudy {
             self.best.origin
         );
         let model = crate::model::Model::from_scene(&scene, &problem.scene_path)?;
-        let (body_dt, chain_dt) = LinearModel::assemble(&model).stable_steps()?;
-        if scene.time.dt_s > 0.9 * body_dt {
-            let per_sample = (1.0 / (scene.time.record_rate_hz * 0.9 * body_dt)).ceil();
-            scene.time.dt_s = 1.0 / (scene.time.record_rate_hz * per_sample);
-        }
-        if scene.time.chain_substep_max_s > 0.9 * chain_dt {
-            scene.time.chain_substep_max_s = crate::round_down(0.9 * chain_dt, 2);
-        }
+        keep_steps_stable(&mut scene, &model)?;
         Ok(scene)
     }
 }
@@ -355,11 +231,7 @@ fn binding(problem: &PlacementProblem, e: &PlacementEvaluation) -> Vec<String> {
         ),
         ("max_diameter_m", p.max_diameter_m, c.max_diameter_m),
     ] {
-        if let Some(limit) = limit {
-            if value >= limit * (1.0 - slack) {
-                out.push(format!("constraints.{name} ({value:.4} of {limit:.4})"));
-            }
-        }
+        out.extend(near_limit(name, value, limit, slack));
     }
     for ((_, var), &u) in problem.variables().zip(&e.x) {
         if u <= 1e-3 {
@@ -463,20 +335,7 @@ fn no_feasible_start(
     candidates: &Candidates<PlacementEvaluation>,
 ) -> Error {
     let n = candidates.starts.len();
-    let mut counts: std::collections::BTreeMap<String, (usize, f64)> = Default::default();
-    let mut errors: std::collections::BTreeMap<String, usize> = Default::default();
-    for (_, e) in &candidates.starts {
-        if let Some(err) = &e.error {
-            *errors.entry(err.clone()).or_default() += 1;
-        }
-        for v in &e.violations {
-            let field = v.constraint.split(' ').next().unwrap_or("").to_string();
-            let entry = counts.entry(field).or_insert((0, f64::INFINITY));
-            entry.0 += 1;
-            entry.1 = entry.1.min(v.excess);
-        }
-    }
-    if let Some((field, (broken, least))) = counts.into_iter().max_by_key(|(_, (c, _))| *c) {
+    if let Some((field, broken, least)) = binding_when_infeasible(&candidates.starts) {
         return Error::field(
             &problem.spec_path,
             field.clone(),
@@ -486,10 +345,8 @@ fn no_feasible_start(
             ),
         );
     }
-    let (error, count) = errors
-        .into_iter()
-        .max_by_key(|(_, c)| *c)
-        .unwrap_or_else(|| ("none".into(), 0));
+    let (error, count) =
+        most_common_error(&candidates.starts).unwrap_or_else(|| ("none".into(), 0));
     Error::field(
         &problem.spec_path,
         "placement",
