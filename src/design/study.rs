@@ -12,9 +12,9 @@ use super::candidate::{
 };
 use super::explain::{comparison, dynamics, order_ranges, MountDynamics, OrderRange};
 use super::objective::{adaptive_rpm_grid, grid_reach_hz, resonances, uniform_rpm_grid, RpmCurve};
-use super::search::{evaluate_baselines, rank, refine, refinement_starts, Candidates, Evaluation};
+use super::search::{evaluate_baselines, refine, refinement_starts, Candidates, Evaluation};
 use super::spec::{DesignProblem, Objective};
-use super::workflow::{binding_when_infeasible, keep_steps_stable, most_common_error};
+use super::workflow::{binding_when_infeasible, keep_steps_stable, most_common_error, ranked};
 use crate::error::{Error, Result};
 use crate::linear::LinearModel;
 use crate::progress::Progress;
@@ -108,13 +108,7 @@ impl Study {
         let refined = refine(problem, &starts, &|| progress.step());
         progress.end();
 
-        let mut all: Vec<Evaluation> = candidates
-            .starts
-            .iter()
-            .map(|(_, e)| e.clone())
-            .chain(refined)
-            .collect();
-        rank(&mut all);
+        let all = ranked(&candidates.starts, refined);
         let best = all[0].clone();
         let baselines = evaluate_baselines(problem);
         let best_mount = best.design.mount_file(

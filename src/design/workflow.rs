@@ -207,6 +207,17 @@ pub fn rank<E: Evaluated>(evaluations: &mut [E]) {
     });
 }
 
+/// Every start and refinement, best first.
+pub fn ranked<E: Evaluated + Clone>(starts: &[(usize, E)], refined: Vec<E>) -> Vec<E> {
+    let mut all: Vec<E> = starts
+        .iter()
+        .map(|(_, e)| e.clone())
+        .chain(refined)
+        .collect();
+    rank(&mut all);
+    all
+}
+
 /// What binds when no start is feasible: the constraint or target (its spec field, the name
 /// up to any note in parentheses) that the most evaluated starts break, how many break it,
 /// and the least excess any start has on it.

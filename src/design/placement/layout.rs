@@ -5,7 +5,9 @@
 use nalgebra::{DMatrix, Rotation3, Vector3};
 use serde::{Deserialize, Serialize};
 
-use super::spec::{PlacementObjective, PlacementProblem, VariableKind, MODE_NAMES};
+use super::spec::{
+    PlacementConstraints, PlacementObjective, PlacementProblem, VariableKind, MODE_NAMES,
+};
 use crate::decoupling;
 use crate::design::candidate::{linear_about_rest, Violation};
 use crate::error::Result;
@@ -393,6 +395,25 @@ pub fn properties(
     })
 }
 
+impl PlacementProperties {
+    /// Each static constraint's name, this placement's value and the limit, if any.
+    pub fn static_limits(&self, c: &PlacementConstraints) -> [(&'static str, f64, Option<f64>); 3] {
+        [
+            (
+                "max_static_deflection_m",
+                self.static_deflection_m,
+                c.max_static_deflection_m,
+            ),
+            (
+                "max_static_strain",
+                self.max_static_strain,
+                c.max_static_strain,
+            ),
+            ("max_diameter_m", self.max_diameter_m, c.max_diameter_m),
+        ]
+    }
+}
+
 /// The targets and constraints `p` misses, each with its relative excess.
 pub fn violations(problem: &PlacementProblem, p: &PlacementProperties) -> Vec<Violation> {
     let mut out = Vec::new();
@@ -440,20 +461,7 @@ pub fn violations(problem: &PlacementProblem, p: &PlacementProperties) -> Vec<Vi
             }
         }
     }
-    let c = &problem.constraints;
-    for (name, value, limit) in [
-        (
-            "max_static_deflection_m",
-            p.static_deflection_m,
-            c.max_static_deflection_m,
-        ),
-        (
-            "max_static_strain",
-            p.max_static_strain,
-            c.max_static_strain,
-        ),
-        ("max_diameter_m", p.max_diameter_m, c.max_diameter_m),
-    ] {
+    for (name, value, limit) in p.static_limits(&problem.constraints) {
         out.extend(Violation::above(name, value, limit));
     }
     out

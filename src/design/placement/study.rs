@@ -12,7 +12,7 @@ use crate::design::candidate::near_limit;
 use crate::design::search::Candidates;
 use crate::design::workflow::{
     binding_when_infeasible, keep_steps_stable, most_common_error, nelder_mead, penalised_cost,
-    rank,
+    ranked,
 };
 use crate::error::{Error, Result};
 use crate::progress::Progress;
@@ -134,13 +134,7 @@ impl PlacementStudy {
             })
             .collect();
         progress.end();
-        let mut all: Vec<PlacementEvaluation> = candidates
-            .starts
-            .iter()
-            .map(|(_, e)| e.clone())
-            .chain(refined)
-            .collect();
-        rank(&mut all);
+        let all = ranked(&candidates.starts, refined);
         let best = all[0].clone();
         let binding = binding(problem, &best);
         let explanation = explain(problem, &before, &best, &binding);
@@ -217,20 +211,7 @@ fn binding(problem: &PlacementProblem, e: &PlacementEvaluation) -> Vec<String> {
             }
         }
     }
-    let c = &problem.constraints;
-    for (name, value, limit) in [
-        (
-            "max_static_deflection_m",
-            p.static_deflection_m,
-            c.max_static_deflection_m,
-        ),
-        (
-            "max_static_strain",
-            p.max_static_strain,
-            c.max_static_strain,
-        ),
-        ("max_diameter_m", p.max_diameter_m, c.max_diameter_m),
-    ] {
+    for (name, value, limit) in p.static_limits(&problem.constraints) {
         out.extend(near_limit(name, value, limit, slack));
     }
     for ((_, var), &u) in problem.variables().zip(&e.x) {
