@@ -13,6 +13,7 @@ mod analysis;
 pub mod bands;
 pub mod campbell;
 pub mod orders;
+mod text;
 pub mod transient;
 
 pub use analysis::{band_levels, order_rms, rpm_bands, BandLevel, RpmBand, LOWEST_BAND_EDGE_HZ};

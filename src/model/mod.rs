@@ -199,7 +199,28 @@ pub struct Model {
     pub warnings: Vec<String>,
 }
 
+/// A mount name that is not one of the scene's ([`Model::mount_index`]).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("no mount named \"{name}\" (the scene's mounts: {})", .mounts.join(", "))]
+pub struct UnknownMount {
+    /// The name asked for.
+    pub name: String,
+    /// The scene's mounts, in order.
+    pub mounts: Vec<String>,
+}
+
 impl Model {
+    /// The index of the mount named `name`.
+    pub fn mount_index(&self, name: &str) -> std::result::Result<usize, UnknownMount> {
+        self.mounts
+            .iter()
+            .position(|m| m.name == name)
+            .ok_or_else(|| UnknownMount {
+                name: name.to_string(),
+                mounts: self.mounts.iter().map(|m| m.name.clone()).collect(),
+            })
+    }
+
     /// The highest excitation frequency anywhere in the run, Hz.
     pub fn max_excitation_hz(&self) -> f64 {
         max_excitation_hz(&self.rotors, &self.torques, &self.speed)

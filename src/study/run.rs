@@ -88,6 +88,14 @@ pub struct Recordings {
 /// for.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunCost {
+    /// The simulated duration, s.
+    pub duration_s: f64,
+    /// The body step, s.
+    pub dt_s: f64,
+    /// The recording rate, Hz.
+    pub record_rate_hz: f64,
+    /// Whether every chain node's displacement is recorded.
+    pub node_displacements: bool,
     /// Body steps.
     pub steps: f64,
     /// Recorded samples.
@@ -101,10 +109,12 @@ pub struct RunCost {
 }
 
 impl RunCost {
-    /// The cost of running `scene` with `recordings` (only which ones are asked for counts,
-    /// and how many of MCAP and an `.rrd` file, `streams`).
-    pub fn estimate(scene: &CheckedScene, recordings: &Recordings, streams: usize) -> RunCost {
+    /// The cost of running `scene` with `recordings` (only which ones are asked for counts;
+    /// a Rerun stream to a viewer writes no file).
+    pub fn estimate(scene: &CheckedScene, recordings: &Recordings) -> RunCost {
         let model = &scene.model;
+        let streams = usize::from(recordings.mcap.is_some())
+            + usize::from(matches!(recordings.rerun, Some(RerunSink::Save(_))));
         let steps = model.time.duration_s / model.time.dt_s;
         let samples = model.time.duration_s * model.time.record_rate_hz;
         let nodes: usize = model.mounts.iter().map(|m| m.interior_nodes() + 2).sum();
@@ -152,6 +162,10 @@ impl RunCost {
             ),
         ];
         RunCost {
+            duration_s: model.time.duration_s,
+            dt_s: model.time.dt_s,
+            record_rate_hz: model.time.record_rate_hz,
+            node_displacements: recordings.node_displacements,
             steps,
             samples,
             values,
@@ -164,7 +178,66 @@ impl RunCost {
     pub fn bytes(&self) -> f64 {
         self.parts.iter().map(|p| p.1).sum()
     }
+
+    /// Refuses a run whose recordings ([`MAX_OUTPUT_BYTES`]) or computing time
+    /// ([`MAX_COMPUTE_S`]) would be absurd, with the estimates.
+    pub fn check(&self) -> std::result::Result<(), RunTooLarge> {
+        if self.bytes() > MAX_OUTPUT_BYTES {
+            Err(RunTooLarge::Output(Box::new(self.clone())))
+        } else if self.compute_s > MAX_COMPUTE_S {
+            Err(RunTooLarge::Compute(Box::new(self.clone())))
+        } else {
+            Ok(())
+        }
+    }
 }
+
+/// A run refused before any work ([`RunCost::check`]), with its estimates.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RunTooLarge {
+    /// The recordings would write more than [`MAX_OUTPUT_BYTES`].
+    Output(Box<RunCost>),
+    /// The run would compute longer than [`MAX_COMPUTE_S`].
+    Compute(Box<RunCost>),
+}
+
+impl std::fmt::Display for RunTooLarge {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let gb = |b: f64| b / 1e9;
+        match self {
+            RunTooLarge::Output(c) => {
+                let each: Vec<String> = c
+                    .parts
+                    .iter()
+                    .filter(|p| p.1 > 0.0)
+                    .map(|(what, b)| format!("{what} {:.1} GB", gb(*b)))
+                    .collect();
+                write!(
+                    f,
+                    "{:.0} s at {} Hz would write about {:.1} GB ({}; {:.0} samples of {} values{}; the limit is {:.0} GB)",
+                    c.duration_s,
+                    c.record_rate_hz,
+                    gb(c.bytes()),
+                    each.join(", "),
+                    c.samples,
+                    c.values,
+                    if c.node_displacements { ", node displacements included" } else { "" },
+                    gb(MAX_OUTPUT_BYTES)
+                )
+            }
+            RunTooLarge::Compute(c) => write!(
+                f,
+                "{:.3e} steps of {} s would take about {:.1} h of computing (the limit is {:.0} h)",
+                c.steps,
+                c.dt_s,
+                c.compute_s / 3600.0,
+                MAX_COMPUTE_S / 3600.0
+            ),
+        }
+    }
+}
+
+impl std::error::Error for RunTooLarge {}
 
 /// Which recordings were written whole (each `false` if not asked for).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]

@@ -8,32 +8,13 @@
 //! - two processes writing the same target each write their own temporary file, and the
 //!   target ends up as one of the two complete files, never an interleaving;
 //! - a signal that aborts the process removes the temporary files it registered
-//!   ([`super::signals`]).
+//!   ([`crate::cli::signals`]).
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
-/// `println!` that returns [`Error::Stdout`] instead of panicking when standard output
-/// cannot be written (a closed pipe, as in `mountsim bands ... | head`, or a full disk).
-macro_rules! outln {
-    ($($arg:tt)*) => {{
-        use std::io::Write as _;
-        writeln!(std::io::stdout().lock(), $($arg)*).map_err($crate::error::Error::Stdout)?
-    }};
-}
-pub(crate) use outln;
-
+use super::os_reason;
 use crate::error::{Error, Result};
-
-/// Prints `value` as pretty JSON on standard output (the `--json` of every command).
-pub fn print_json(value: &impl serde::Serialize) -> Result<()> {
-    // Serialising the reports cannot fail (non-finite numbers become null); should it, the
-    // output is what is at fault.
-    let text =
-        serde_json::to_string_pretty(value).map_err(|e| Error::Stdout(std::io::Error::other(e)))?;
-    outln!("{text}");
-    Ok(())
-}
 
 /// An output file being prepared: checked before any work (the folder exists and is
 /// writable, the target is not a folder and does not exist unless `force`), written to a
@@ -103,7 +84,7 @@ impl OutputFile {
             .tempfile_in(&parent)
             .map_err(|e| write_error(os_reason(&e)))?
             .into_temp_path();
-        super::signals::register_partial(&partial);
+        crate::cli::signals::register_partial(&partial);
         Ok(OutputFile {
             target: target.to_path_buf(),
             partial: Some(partial),
@@ -178,7 +159,7 @@ impl OutputFile {
             .open(&partial)
             .and_then(|f| f.sync_all());
         if let Err(e) = synced {
-            super::signals::unregister_partial(&partial);
+            crate::cli::signals::unregister_partial(&partial);
             // `partial` is dropped here, which removes it.
             return Err(self.io_error(&e));
         }
@@ -192,11 +173,11 @@ impl OutputFile {
         match persisted {
             Ok(()) => {
                 // Unregistered only now: an abort before the rename removes the file.
-                super::signals::unregister_partial(&partial_path);
+                crate::cli::signals::unregister_partial(&partial_path);
                 Ok(self.target.clone())
             }
             Err(e) => {
-                super::signals::unregister_partial(&e.path);
+                crate::cli::signals::unregister_partial(&e.path);
                 let reason = if e.error.kind() == std::io::ErrorKind::AlreadyExists {
                     "the file was created by someone else while this one was being written (use --force to replace it)".to_string()
                 } else {
@@ -237,115 +218,10 @@ impl OutputFile {
 impl Drop for OutputFile {
     fn drop(&mut self) {
         if let Some(partial) = self.partial.take() {
-            super::signals::unregister_partial(&partial);
+            crate::cli::signals::unregister_partial(&partial);
             // Dropping the TempPath removes the file; an error here (already gone) leaves
             // nothing behind either.
             drop(partial);
         }
     }
-}
-
-/// An I/O error's text: the OS's message once (`No space left on device (os error 28)`).
-pub fn os_reason(e: &std::io::Error) -> String {
-    e.to_string()
-}
-
-/// Refuses two outputs of one command that name the same file (for example `--mcap x`
-/// and `--rerun save=x`): they would overwrite each other.
-pub fn check_distinct(outputs: &[(&str, &Path)]) -> Result<()> {
-    let key = |p: &Path| -> PathBuf {
-        let parent = match p.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        let parent = parent.canonicalize().unwrap_or(parent);
-        match p.file_name() {
-            Some(name) => parent.join(name),
-            None => parent,
-        }
-    };
-    for (i, (flag_a, a)) in outputs.iter().enumerate() {
-        for (flag_b, b) in &outputs[..i] {
-            if key(a) == key(b) {
-                return Err(Error::argument(
-                    *flag_a,
-                    format!(
-                        "{} is also the file of {flag_b}; give each output its own file",
-                        a.display()
-                    ),
-                ));
-            }
-        }
-    }
-    Ok(())
-}
-
-/// How a table column writes its numbers: fixed decimals or an exponent, right-aligned to
-/// a width.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum NumberFormat {
-    /// `{:>width.decimals}`.
-    Fixed {
-        /// Column width, characters.
-        width: usize,
-        /// Decimals.
-        decimals: usize,
-    },
-    /// `{:>width.decimals e}`.
-    Exp {
-        /// Column width, characters.
-        width: usize,
-        /// Decimals of the mantissa.
-        decimals: usize,
-    },
-}
-
-/// One column of numbers, as a table column (heading, format) and as a CSV column (name,
-/// shortest round-trip text).
-#[derive(Debug, Clone)]
-pub struct Column {
-    /// The CSV header.
-    pub csv_name: String,
-    /// The table heading.
-    pub heading: String,
-    /// The table format.
-    pub format: NumberFormat,
-    /// One value per row.
-    pub values: Vec<f64>,
-}
-
-/// Prints columns of equal length as a table (headings right-aligned over their columns,
-/// one space apart) or as CSV (names, then rows).
-pub fn print_columns(columns: &[Column], csv: bool) -> Result<()> {
-    let rows = columns.first().map_or(0, |c| c.values.len());
-    let sep = if csv { "," } else { " " };
-    let header: Vec<String> = columns
-        .iter()
-        .map(|c| match (csv, c.format) {
-            (true, _) => c.csv_name.clone(),
-            (false, NumberFormat::Fixed { width, .. } | NumberFormat::Exp { width, .. }) => {
-                format!("{:>width$}", c.heading)
-            }
-        })
-        .collect();
-    outln!("{}", header.join(sep));
-    for i in 0..rows {
-        let row: Vec<String> = columns
-            .iter()
-            .map(|c| {
-                let v = c.values[i];
-                match (csv, c.format) {
-                    (true, _) => v.to_string(),
-                    (false, NumberFormat::Fixed { width, decimals }) => {
-                        format!("{v:>width$.decimals$}")
-                    }
-                    (false, NumberFormat::Exp { width, decimals }) => {
-                        format!("{v:>width$.decimals$e}")
-                    }
-                }
-            })
-            .collect();
-        outln!("{}", row.join(sep));
-    }
-    Ok(())
 }
