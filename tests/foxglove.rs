@@ -11,42 +11,34 @@ use std::path::Path;
 
 use mountsim::record::geometry::{BodyGeometry, MountGeometry, RotorGeometry, SceneGeometry};
 use mountsim::record::mcap::{McapOptions, McapRecorder, SCENE_DECIMATION};
-use mountsim::record::{BodySample, ChainInfo, MountSample, Recorder, RunInfo, RunOutcome, Sample};
+use mountsim::record::{BodySample, MountSample, Recorder, RunInfo, RunOutcome, Sample};
 use mountsim::sim::{self, RunOptions};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use serde_json::Value;
+
+mod common;
 
 const MOUNTS: [&str; 2] = ["front", "rear"];
 const ROTORS: [&str; 2] = ["crank", "piston"];
 const RATE_HZ: f64 = 10_000.0;
 const NODES_PER_MOUNT: usize = 4;
+/// The run the recorder is told of: 0.1 s.
+const SAMPLES: usize = 1000;
 const GAIN: f64 = 500.0;
 const FORCE_N_PER_M: f64 = 2000.0;
 const ENGINE_ORIGIN_M: [f64; 3] = [0.0, 0.0, 0.4];
 const RECEIVER_ORIGIN_M: [f64; 3] = [0.0, 0.0, 0.05];
 
+/// The suites' synthetic run ([`common::synthetic_run_info`]), its receiver a body or fixed.
 fn run_info(receiver_is_body: bool) -> RunInfo {
-    RunInfo {
-        scene_path: "scenes/synthetic.json".into(),
-        scene_text: "{}".into(),
-        mount_names: MOUNTS.iter().map(|s| s.to_string()).collect(),
-        rotor_names: ROTORS.iter().map(|s| s.to_string()).collect(),
+    common::synthetic_run_info(
+        &MOUNTS,
+        &ROTORS,
+        NODES_PER_MOUNT,
+        RATE_HZ,
+        SAMPLES,
         receiver_is_body,
-        mount_snubbers: vec![false; MOUNTS.len()],
-        chains: MOUNTS
-            .iter()
-            .map(|m| ChainInfo {
-                mount: m.to_string(),
-                element_counts: vec!["rigid".into(), "2".into()],
-                node_masses_kg: vec![0.1; NODES_PER_MOUNT],
-                stiffness_n_m: vec![1e5; NODES_PER_MOUNT - 1],
-                dashpots_n_s_m: vec![1.0; NODES_PER_MOUNT - 1],
-            })
-            .collect(),
-        record_rate_hz: RATE_HZ,
-        duration_s: 0.1,
-        version: "0.1.0-test".into(),
-    }
+    )
 }
 
 fn engine_point(k: usize) -> [f64; 3] {

@@ -13,27 +13,33 @@ use mountsim::record::mcap::{McapOptions, McapRecorder};
 use mountsim::record::{BodySample, ChainInfo, MountSample, Recorder, RunInfo, RunOutcome, Sample};
 use serde_json::{json, Value};
 
+mod common;
+
 const MOUNTS: [&str; 2] = ["front", "rear"];
 const ROTORS: [&str; 3] = ["crank", "piston-1", "piston-2"];
 const RATE_HZ: f64 = 10_000.0;
 const NODES_PER_MOUNT: usize = 4;
-const SCENE_TEXT: &str = "{\n  \"description\": \"synthetic\"\n}\n";
+/// The run the recorder is told of: 0.1 s.
+const SAMPLES: usize = 1000;
 
+/// The suites' synthetic run ([`common::synthetic_run_info`]), its receiver a body or fixed,
+/// with chains of this suite's own ([`chain`]): the metadata check reads them back.
 fn run_info(receiver_is_body: bool) -> RunInfo {
     RunInfo {
-        scene_path: "scenes/synthetic.json".into(),
-        scene_text: SCENE_TEXT.into(),
-        mount_names: MOUNTS.iter().map(|s| s.to_string()).collect(),
-        rotor_names: ROTORS.iter().map(|s| s.to_string()).collect(),
-        receiver_is_body,
-        mount_snubbers: vec![false; MOUNTS.len()],
         chains: MOUNTS.iter().map(|m| chain(m)).collect(),
-        record_rate_hz: RATE_HZ,
-        duration_s: 0.1,
-        version: "0.1.0-test".into(),
+        ..common::synthetic_run_info(
+            &MOUNTS,
+            &ROTORS,
+            NODES_PER_MOUNT,
+            RATE_HZ,
+            SAMPLES,
+            receiver_is_body,
+        )
     }
 }
 
+/// A chain whose values a short decimal form would not give back (`0.2 / 3`), a rigid
+/// element and a zero dashpot: the metadata must carry each number exactly.
 fn chain(mount: &str) -> ChainInfo {
     ChainInfo {
         mount: mount.into(),
@@ -242,9 +248,10 @@ impl Recording {
 
     fn check_run_metadata(&self) {
         let scene = self.meta("scene");
-        assert_eq!(scene["path"], "scenes/synthetic.json");
-        assert_eq!(scene["text"], SCENE_TEXT);
-        assert_eq!(self.meta("mountsim")["version"], "0.1.0-test");
+        let info = run_info(true);
+        assert_eq!(scene["path"], info.scene_path);
+        assert_eq!(scene["text"], info.scene_text);
+        assert_eq!(self.meta("mountsim")["version"], info.version);
         for mount in MOUNTS {
             let record = self.meta(&format!("chain/{mount}"));
             let expected = chain(mount);

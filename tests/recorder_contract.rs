@@ -42,7 +42,7 @@ const SAMPLES: usize = 1_000;
 const NODES_PER_MOUNT: usize = 5;
 
 fn run_info() -> RunInfo {
-    common::synthetic_run_info(&MOUNTS, &ROTORS, NODES_PER_MOUNT, RATE_HZ, SAMPLES)
+    common::synthetic_run_info(&MOUNTS, &ROTORS, NODES_PER_MOUNT, RATE_HZ, SAMPLES, true)
 }
 
 fn time_s(i: usize) -> f64 {

@@ -37,7 +37,7 @@ const RRD_FOURCC: &[u8; 4] = b"RRF2";
 const RRD_STREAM_FOOTER_TAIL: &[u8; 12] = b"RRF2FOOT\x01\x00\x00\x00";
 
 fn run_info() -> RunInfo {
-    common::synthetic_run_info(&MOUNTS, &ROTORS, NODES_PER_MOUNT, RATE_HZ, SAMPLES)
+    common::synthetic_run_info(&MOUNTS, &ROTORS, NODES_PER_MOUNT, RATE_HZ, SAMPLES, true)
 }
 
 /// A drawing of the synthetic run: two mounts of `NODES_PER_MOUNT` nodes, three rotors.

@@ -400,42 +400,14 @@ fn viscoelastic_run_up_matches_the_swept_response_in_rpm_bands() {
         v["time"]["metrics_from_s"] = json!(0.0);
         let model = model_of(&v);
         let m = run(&model);
-        let linear = LinearModel::assemble(&model);
-        let run_up = swept_response::scene_run_up(&v);
-        let rotors = swept_response::scene_rotors(&v);
-        let reference = swept_response::swept_response(
-            &linear,
-            |t| swept_response::engine_force(&rotors, &run_up, t),
-            model.time.duration_s,
-            2_500.0,
-            model.time.duration_s + 40.0,
-        );
-        let bands = swept_response::bands(
+        let bands = swept_response::run_up_against_swept_reference(
+            name,
+            &v,
+            &model,
             &m.times_s,
             &m.transmitted_m_s2,
-            &reference,
-            &run_up,
-            &linear,
-            &model,
-            (1500.0, 6000.0, 500.0),
         );
         for b in &bands {
-            eprintln!("{}", b.report(name));
-            assert!(
-                b.run_vs_reference().abs() < 0.01,
-                "{name} {}-{} rpm: run against the swept response {:+.4}",
-                b.lo_rpm,
-                b.hi_rpm,
-                b.run_vs_reference()
-            );
-            // Sample by sample (phases too, which the band RMS cannot see).
-            assert!(
-                b.difference() < 0.01,
-                "{name} {}-{} rpm: run minus swept response {:.4} of its RMS",
-                b.lo_rpm,
-                b.hi_rpm,
-                b.difference()
-            );
             // The steady comparison, from 2000 rpm (t = 1 s): before it the sudden start
             // still rings in the lightly damped rigid-body modes, which the swept reference
             // has and no steady solve can.

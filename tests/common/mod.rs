@@ -126,14 +126,15 @@ pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
 }
 
 /// The description of a synthetic run for the recorder suites: `mounts`, each a uniform
-/// chain of `nodes_per_mount` nodes (half masses at the ends), `rotors`, a receiver body,
-/// and `samples` recorded at `rate_hz`.
+/// chain of `nodes_per_mount` nodes (half masses at the ends), `rotors`, a receiver body
+/// (`receiver_is_body`) or a fixed receiver, and `samples` recorded at `rate_hz`.
 pub fn synthetic_run_info(
     mounts: &[&str],
     rotors: &[&str],
     nodes_per_mount: usize,
     rate_hz: f64,
     samples: usize,
+    receiver_is_body: bool,
 ) -> mountsim::record::RunInfo {
     let elements = nodes_per_mount - 1;
     let node_masses_kg: Vec<f64> = (0..nodes_per_mount)
@@ -144,7 +145,7 @@ pub fn synthetic_run_info(
         scene_text: "{\n  \"description\": \"synthetic\"\n}\n".into(),
         mount_names: mounts.iter().map(|s| s.to_string()).collect(),
         rotor_names: rotors.iter().map(|s| s.to_string()).collect(),
-        receiver_is_body: true,
+        receiver_is_body,
         mount_snubbers: vec![false; mounts.len()],
         chains: mounts
             .iter()

@@ -530,3 +530,55 @@ pub fn bands(
         })
         .collect()
 }
+
+/// A run-up's run (`times_s`, each mount's transmitted acceleration, recorded from t = 0)
+/// against the swept reference of its scene `v` (sampled at 2.5 kHz, padded by 40 s), in
+/// bands of [`mountsim::study::RPM_BAND_WIDTH`] from 1500 to 6000 rpm: in every band the
+/// run's transmitted RMS within 1 % of the reference's, and the RMS of their sample-by-sample
+/// difference (phases too, which the band RMS cannot see) within 1 % of the reference's.
+/// The bands are returned for the caller's comparison with the steady solve.
+pub fn run_up_against_swept_reference(
+    name: &str,
+    v: &Value,
+    model: &mountsim::model::Model,
+    times_s: &[f64],
+    transmitted_m_s2: &[Vec<f64>],
+) -> Vec<Band> {
+    let linear = LinearModel::assemble(model);
+    let run_up = scene_run_up(v);
+    let rotors = scene_rotors(v);
+    let reference = swept_response(
+        &linear,
+        |t| engine_force(&rotors, &run_up, t),
+        model.time.duration_s,
+        2_500.0,
+        model.time.duration_s + 40.0,
+    );
+    let bands = bands(
+        times_s,
+        transmitted_m_s2,
+        &reference,
+        &run_up,
+        &linear,
+        model,
+        (1500.0, 6000.0, mountsim::study::RPM_BAND_WIDTH),
+    );
+    for b in &bands {
+        eprintln!("{}", b.report(name));
+        assert!(
+            b.run_vs_reference().abs() < 0.01,
+            "{name} {}-{} rpm: run against the swept response {:+.4}",
+            b.lo_rpm,
+            b.hi_rpm,
+            b.run_vs_reference()
+        );
+        assert!(
+            b.difference() < 0.01,
+            "{name} {}-{} rpm: run minus swept response {:.4} of its RMS",
+            b.lo_rpm,
+            b.hi_rpm,
+            b.difference()
+        );
+    }
+    bands
+}
