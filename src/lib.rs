@@ -24,7 +24,8 @@
 //! - [`metrics`]: what a run reports (RMS, peaks, orders, IEC 61260-1 bands, order cuts,
 //!   Campbell maps);
 //! - [`export`]: exchange formats for other tools (UFF dataset 58);
-//! - [`study`]: the workflows behind the commands, each returning a report type:
+//! - [`study`]: the workflows behind the commands, each returning a report type that also
+//!   reads as the text the command prints (`table`, `csv`):
 //!   [`study::Run`] and its [`study::RunReport`], [`study::BandsReport`],
 //!   [`study::MaterialsReport`], [`study::DisorderReport`], [`study::CampbellReport`],
 //!   [`study::orders::OrderCuts`], [`study::FrfReport`], [`study::SteadySweep`],

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::args::OutputArgs;
-use super::output::{outln, print_json, OutputFile};
+use super::output::{print_json, print_text, OutputFile};
 use crate::error::{Error, Result};
 use crate::metrics::campbell::CampbellSettings;
 use crate::plot::{self, CampbellFigure};
@@ -64,21 +64,19 @@ pub fn run(args: &CampbellArgs) -> Result<CampbellReport> {
         None => None,
     };
     let scene = crate::load(&args.scene)?.with_test_window(args.test_duration);
-    let names: Vec<String> = scene.model.mounts.iter().map(|m| m.name.clone()).collect();
-    let plotted = if args.mount == "all" {
-        names.len()
-    } else {
-        names.iter().position(|n| n == &args.mount).ok_or_else(|| {
+    let plotted = match args.mount.as_str() {
+        "all" => scene.model.mounts.len(),
+        name => scene.model.mount_index(name).map_err(|e| {
             Error::argument(
                 "--mount",
                 format!(
                     "{}: no mount named \"{}\" (the scene's mounts: {}, or all)",
                     args.scene.display(),
-                    args.mount,
-                    names.join(", ")
+                    e.name,
+                    e.mounts.join(", ")
                 ),
             )
-        })?
+        })?,
     };
     let hop = ((1.0 - args.overlap) * args.frame as f64).round().max(1.0) as usize;
     let settings = CampbellSettings {
@@ -122,55 +120,13 @@ pub fn run(args: &CampbellArgs) -> Result<CampbellReport> {
         .map_err(|e| file.error(e))?;
         file.commit()?;
     }
+    let scene_name = args.scene.display().to_string();
     if args.output.json {
         print_json(&report)?;
     } else if args.output.csv {
-        outln!("rpm,time_s,frequency_hz,level_db");
-        let map = &report.map;
-        for (f, row) in map.levels_db[plotted].iter().enumerate() {
-            for (k, v) in row.iter().enumerate() {
-                outln!(
-                    "{},{},{},{}",
-                    map.rpm[f],
-                    map.times_s[f],
-                    map.frequencies_hz[k],
-                    v
-                );
-            }
-        }
+        print_text(report.csv(plotted))?;
     } else {
-        let map = &report.map;
-        outln!(
-            "{}: {} frames of {:.4} s (Hann, {:.0} % overlap), resolution {:.2} Hz, spectrum every {:.3} Hz up to {} Hz",
-            args.scene.display(),
-            map.times_s.len(),
-            map.frame_s,
-            100.0 * map.overlap,
-            map.resolution_hz,
-            map.bin_spacing_hz,
-            args.f_max
-        );
-        outln!("map level along each order against the steady order level (all mounts), dB re 1e-6 m/s^2:");
-        outln!(
-            "{:>6} {:>8} {:>10} {:>10} {:>10}",
-            "order",
-            "rpm",
-            "f Hz",
-            "map dB",
-            "steady dB"
-        );
-        for line in report.order_lines.iter().filter(|l| l.map == "all mounts") {
-            for p in line.points.iter().step_by(8) {
-                outln!(
-                    "{:>6} {:>8.0} {:>10.1} {:>10.2} {:>10.2}",
-                    line.order,
-                    p[0],
-                    p[1],
-                    p[2],
-                    p[3]
-                );
-            }
-        }
+        print_text(report.table(&scene_name, args.f_max))?;
     }
     Ok(report)
 }

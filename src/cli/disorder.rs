@@ -8,8 +8,7 @@ use std::path::PathBuf;
 use clap::{Args, ValueEnum};
 
 use super::args::{DampingArg, OutputArgs};
-use super::bands::describe_mount;
-use super::output::{outln, print_json, OutputFile};
+use super::output::{print_json, print_text, OutputFile};
 use super::progress;
 use crate::disorder::{Disorder, DisorderError, Distribution, EnsembleParameters, FrequencyGrid};
 use crate::error::{Error, Result};
@@ -141,99 +140,10 @@ pub fn run(args: &DisorderArgs) -> Result<()> {
         }
     }
     if args.output.json {
-        print_json(&report)?;
+        print_json(&report)
     } else if args.output.csv {
-        print_csv(&report)?;
+        print_text(report.csv())
     } else {
-        outln!("{}", describe_mount(&mount));
-        print_table(&report)?;
+        print_text(report.table())
     }
-    Ok(())
-}
-
-/// The table rows printed: about 40, evenly spaced, the last frequency included.
-fn decimated(n: usize) -> Vec<usize> {
-    let step = n.div_ceil(40).max(1);
-    let mut rows: Vec<usize> = (0..n).step_by(step).collect();
-    if rows.last() != Some(&(n - 1)) {
-        rows.push(n - 1);
-    }
-    rows
-}
-
-fn print_table(report: &DisorderReport) -> Result<()> {
-    outln!(
-        "disorder: sigma {} ({}), seed {}, {} samples of {} cells; every cell segment's length, diameter and modulus perturbed",
-        report.sigma,
-        match report.distribution.as_str() {
-            "normal" => "normal, truncated at +-3 sigma",
-            _ => "uniform on +-sqrt(3) sigma",
-        },
-        report.seed,
-        report.samples,
-        report.cells
-    );
-    outln!("damping: {}", report.damping);
-    outln!(
-        "localisation chain: {} cells, standard error from {} batch means; wall time {:.2} s on {} threads",
-        report.chain_cells,
-        report.batches,
-        report.wall_time_s,
-        report.threads
-    );
-    outln!(
-        "{:>10} {:>11} {:>9} {:>9} {:>9} {:>9} {:>11} {:>11} {:>9} {:>11}",
-        "f Hz",
-        "periodic dB",
-        "mean dB",
-        "p5 dB",
-        "median dB",
-        "p95 dB",
-        "mean|TR| dB",
-        "gamma Np",
-        "+- Np",
-        "alpha Np"
-    );
-    for i in decimated(report.points.len()) {
-        let p = &report.points[i];
-        outln!(
-            "{:>10.2} {:>11.3} {:>9.3} {:>9.3} {:>9.3} {:>9.3} {:>11.3} {:>11.4e} {:>9.1e} {:>11.4e}",
-            p.frequency_hz,
-            p.periodic_db,
-            p.mean_db,
-            p.p5_db,
-            p.median_db,
-            p.p95_db,
-            p.mean_magnitude_db,
-            p.localisation_np,
-            p.localisation_error_np,
-            p.periodic_alpha_np
-        );
-    }
-    Ok(())
-}
-
-fn print_csv(report: &DisorderReport) -> Result<()> {
-    outln!(
-        "frequency_hz,periodic_db,mean_db,mean_magnitude_db,p5_db,median_db,p95_db,min_db,max_db,localisation_np,localisation_error_np,periodic_alpha_np,periodic_beta_rad"
-    );
-    for p in &report.points {
-        outln!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            p.frequency_hz,
-            p.periodic_db,
-            p.mean_db,
-            p.mean_magnitude_db,
-            p.p5_db,
-            p.median_db,
-            p.p95_db,
-            p.min_db,
-            p.max_db,
-            p.localisation_np,
-            p.localisation_error_np,
-            p.periodic_alpha_np,
-            p.periodic_beta_rad
-        );
-    }
-    Ok(())
 }

@@ -7,10 +7,7 @@ use std::path::PathBuf;
 use clap::{Args, ValueEnum};
 
 use super::args::{check_lumped, DampingArg, EndArg, FrequencyArgs, OutputArgs};
-use super::bands::describe_mount;
-use super::output::{
-    check_distinct, outln, print_columns, print_json, Column, NumberFormat, OutputFile,
-};
+use super::output::{check_distinct, print_json, print_text, OutputFile};
 use crate::error::{Error, Result};
 use crate::plot;
 use crate::scene::read_mount;
@@ -126,11 +123,6 @@ pub fn run(args: &FrfArgs) -> Result<()> {
 
     let report = FrfReport::compute(&mounts, &settings)?;
 
-    if !args.output.json && !args.output.csv {
-        for (_, mount) in &mounts {
-            outln!("{}", describe_mount(mount));
-        }
-    }
     if let Some(file) = plot_file {
         file.draw(|path| match stiffness {
             false => plot::frf(
@@ -152,80 +144,9 @@ pub fn run(args: &FrfArgs) -> Result<()> {
     }
     if args.output.json {
         print_json(&report)
+    } else if args.output.csv {
+        print_text(report.csv())
     } else {
-        print_curves(&report, args.output.csv)
+        print_text(report.table())
     }
-}
-
-/// The curves side by side, one row per frequency: a table under a title and the curves'
-/// labels, or CSV.
-fn print_curves(report: &FrfReport, csv: bool) -> Result<()> {
-    let Some(first) = report.curves.first() else {
-        return Ok(());
-    };
-    if first.points.is_empty() {
-        return Ok(());
-    }
-    if !csv {
-        match report.quantity {
-            FrfQuantity::DynamicStiffness => outln!(
-                "dynamic stiffness (receiver end blocked), damping {}",
-                report.damping
-            ),
-            _ => outln!(
-                "{} transmissibility, damping {}",
-                report.kind,
-                report.damping
-            ),
-        }
-        for (i, c) in report.curves.iter().enumerate() {
-            outln!("  [{}] {}", i + 1, c.label);
-        }
-    }
-    let mut columns = vec![Column {
-        csv_name: "frequency_hz".into(),
-        heading: "f Hz".into(),
-        format: fixed(12, 3),
-        values: (0..first.points.len())
-            .map(|i| first.points.frequency_hz(i))
-            .collect(),
-    }];
-    for (i, c) in report.curves.iter().enumerate() {
-        for (j, (name, values)) in c.points.columns().into_iter().enumerate() {
-            let (heading, format) = heading_of(name);
-            columns.push(Column {
-                csv_name: format!("{}_{}_{name}", c.mount, c.model),
-                // The curve's number heads its first column.
-                heading: match j {
-                    0 => format!("[{}] {heading}", i + 1),
-                    _ => heading,
-                },
-                format,
-                values,
-            });
-        }
-    }
-    print_columns(&columns, csv)
-}
-
-const fn fixed(width: usize, decimals: usize) -> NumberFormat {
-    NumberFormat::Fixed { width, decimals }
-}
-
-/// A curve column's table heading and format (a column not listed keeps its name).
-fn heading_of(name: &str) -> (String, NumberFormat) {
-    let exp = NumberFormat::Exp {
-        width: 12,
-        decimals: 4,
-    };
-    let (heading, format) = match name {
-        "magnitude_db" => ("dB", fixed(10, 3)),
-        "phase_deg" => ("phase", fixed(9, 2)),
-        "transfer_stiffness_n_m" => ("|k21| N/m", exp),
-        "transfer_loss_angle_deg" => ("k21 deg", fixed(9, 2)),
-        "driving_point_stiffness_n_m" => ("|k11| N/m", exp),
-        "driving_point_loss_angle_deg" => ("k11 deg", fixed(9, 2)),
-        other => (other, exp),
-    };
-    (heading.to_string(), format)
 }

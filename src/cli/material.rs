@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::args::OutputArgs;
-use super::output::{outln, print_json, OutputFile};
+use super::output::{print_json, print_text, OutputFile};
 use crate::error::{Error, Result};
 use crate::plot;
 use crate::study::MaterialsReport;
@@ -49,96 +49,10 @@ pub fn run(args: &MaterialArgs) -> Result<()> {
         })?;
     }
     if args.output.json {
-        print_json(&report)?;
+        print_json(&report)
     } else if args.output.csv {
-        print_csv(&report)?;
+        print_text(report.csv())
     } else {
-        print_table(&report)?;
+        print_text(report.table())
     }
-    Ok(())
-}
-
-fn print_csv(report: &MaterialsReport) -> Result<()> {
-    outln!("material,frequency_hz,storage_modulus_pa,loss_factor,target_storage_modulus_pa,target_loss_factor");
-    for m in &report.materials {
-        for p in &m.points {
-            outln!(
-                "{},{},{},{},{},{}",
-                m.name,
-                p.frequency_hz,
-                p.storage_modulus_pa,
-                p.loss_factor,
-                p.target_storage_modulus_pa
-                    .map_or(String::new(), |v| v.to_string()),
-                p.target_loss_factor
-                    .map_or(String::new(), |v| v.to_string())
-            );
-        }
-    }
-    Ok(())
-}
-
-fn print_table(report: &MaterialsReport) -> Result<()> {
-    for m in &report.materials {
-        outln!("{}: {}, density {} kg/m^3", m.name, m.law, m.density_kg_m3);
-        if m.terms.is_empty() && m.fit.is_none() && m.law == "hysteretic" {
-            outln!(
-                "  E {:.6e} Pa, loss factor {} (E* = E (1 + i eta) in the frequency domain, dashpots c = eta k / omega_ref in the time domain)",
-                m.relaxed_modulus_pa,
-                m.loss_factor
-            );
-            continue;
-        }
-        outln!(
-            "  relaxed (static) modulus {:.6e} Pa, glassy modulus {:.6e} Pa, nominal loss factor {}",
-            m.relaxed_modulus_pa,
-            m.glassy_modulus_pa,
-            m.loss_factor
-        );
-        outln!("  {} Maxwell term(s):", m.terms.len());
-        outln!("  {:>14} {:>14} {:>14}", "E_j Pa", "tau_j s", "corner Hz");
-        for t in &m.terms {
-            outln!(
-                "  {:>14.6e} {:>14.6e} {:>14.4}",
-                t.modulus_pa,
-                t.relaxation_time_s,
-                1.0 / (std::f64::consts::TAU * t.relaxation_time_s)
-            );
-        }
-        if let Some(fit) = &m.fit {
-            outln!(
-                "  fit over {} to {} Hz: largest E' error {:.3} % at {:.1} Hz, largest loss-factor error {:.3} % at {:.1} Hz ({} check points); E' rises {:.4}x over the band (target {:.4}x)",
-                fit.band_lo_hz,
-                fit.band_hi_hz,
-                100.0 * fit.max_storage_error_rel,
-                fit.max_storage_error_at_hz,
-                100.0 * fit.max_loss_factor_error_rel,
-                fit.max_loss_factor_error_at_hz,
-                fit.points,
-                fit.storage_rise,
-                fit.target_storage_rise
-            );
-        }
-        outln!(
-            "  {:>12} {:>14} {:>10} {:>14} {:>10}",
-            "f Hz",
-            "E' Pa",
-            "eta",
-            "target E' Pa",
-            "target eta"
-        );
-        for p in &m.points {
-            outln!(
-                "  {:>12.3} {:>14.6e} {:>10.5} {:>14} {:>10}",
-                p.frequency_hz,
-                p.storage_modulus_pa,
-                p.loss_factor,
-                p.target_storage_modulus_pa
-                    .map_or("-".to_string(), |v| format!("{v:.6e}")),
-                p.target_loss_factor
-                    .map_or("-".to_string(), |v| format!("{v:.5}"))
-            );
-        }
-    }
-    Ok(())
 }

@@ -7,7 +7,7 @@ use std::str::FromStr;
 use clap::Args;
 use nalgebra::{Unit, Vector3};
 
-use super::output::{outln, print_json};
+use super::output::{print_json, print_text};
 use crate::error::{Error, Result};
 use crate::study::{closed_in_operating_range, scene_torque_axis, ModesReport};
 
@@ -92,105 +92,5 @@ pub fn run(args: &ModesArgs) -> Result<()> {
     if args.json {
         return print_json(&report);
     }
-    let v3 = |v: &[f64; 3]| format!("[{:.4}, {:.4}, {:.4}]", v[0], v[1], v[2]);
-    let tra = &report.tra;
-    outln!(
-        "torque axis {} ({}); torque roll axis {} through the engine's centre of mass, {:.2} deg from it",
-        v3(&tra.torque_axis),
-        tra.torque_axis_source,
-        v3(&tra.direction),
-        tra.angle_from_torque_axis_deg
-    );
-    if let (Some(i), Some(s), Some(a)) =
-        (tra.roll_mode, tra.roll_tra_share, tra.roll_axis_angle_deg)
-    {
-        outln!(
-            "roll mode: #{} at {:.4} Hz, {:.1} % of its kinetic energy is pure TRA roll; its rotation is {:.2} deg from the TRA",
-            i + 1,
-            report.modes[i].frequency_hz,
-            100.0 * s,
-            a
-        );
-    }
-    outln!("kinetic energy, % of each mode's:");
-    outln!(
-        "{:>4} {:>12} {:>9} | {:>5} {:>5} {:>5} {:>5} {:>5} {:>5} | {:>5} {:>6} | {:>5}  dominant",
-        "#",
-        "f Hz",
-        "zeta",
-        "x",
-        "y",
-        "z",
-        "roll",
-        "pitch",
-        "yaw",
-        "recv",
-        "mounts",
-        "TRA"
-    );
-    for (i, m) in report.modes.iter().enumerate() {
-        let e = &m.energy;
-        let pc = |x: f64| format!("{:>5.1}", 100.0 * x);
-        let receiver: f64 = e.receiver.map_or(0.0, |r| r.iter().sum());
-        outln!(
-            "{:>4} {:>12.4} {:>9.5} | {} {} {} {} {} {} | {} {:>6.1} | {}  {}",
-            i + 1,
-            m.frequency_hz,
-            m.damping_ratio,
-            pc(e.engine[0]),
-            pc(e.engine[1]),
-            pc(e.engine[2]),
-            pc(e.engine[3]),
-            pc(e.engine[4]),
-            pc(e.engine[5]),
-            pc(receiver),
-            100.0 * e.mounts.iter().sum::<f64>(),
-            pc(m.tra_roll_share),
-            if m.group.is_some() {
-                m.dominant.clone()
-            } else {
-                format!("{} {:.0} %", m.dominant, 100.0 * m.share)
-            }
-        );
-    }
-    for (g, group) in report.groups.iter().enumerate() {
-        let members: Vec<String> = group.modes.iter().map(|i| format!("#{}", i + 1)).collect();
-        outln!(
-            "group {}: modes {} within {:.3} to {:.3} Hz; averaged over the group, {}; per mount: {}",
-            g + 1,
-            members.join(" "),
-            group.from_hz,
-            group.to_hz,
-            group.dominant,
-            report
-                .mount_names
-                .iter()
-                .zip(&group.energy.mounts)
-                .map(|(n, s)| format!("{n} {:.1} %", 100.0 * s))
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
-        for (i, pattern) in group.modes.iter().zip(&group.patterns) {
-            outln!(
-                "  #{} {:.4} Hz, mean chain displacement (largest +1): {}",
-                i + 1,
-                report.modes[*i].frequency_hz,
-                report
-                    .mount_names
-                    .iter()
-                    .zip(pattern)
-                    .map(|(n, p)| format!("{n} {p:+.2}"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            );
-        }
-    }
-    if viscoelastic {
-        outln!(
-            "viscoelastic springs at each mode's own frequency (fixed point f = f_i(K(f)), |df/f| < {:e}): at most {} iterations",
-            crate::linear::MODE_TOLERANCE,
-            report.modes.iter().map(|m| m.iterations).max().unwrap_or(0)
-        );
-    }
-    Ok(())
+    print_text(report.table(viscoelastic))
 }

@@ -7,11 +7,10 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::args::OutputArgs;
-use super::output::{check_distinct, outln, print_json, OutputFile};
+use super::output::{check_distinct, print_json, print_text, OutputFile};
 use crate::error::{Error, Result};
 use crate::plot;
 use crate::study::orders::{OrderCuts, OrderTracking, OrdersError};
-use crate::CheckedScene;
 
 /// Arguments of `mountsim orders`.
 #[derive(Debug, Args)]
@@ -102,16 +101,10 @@ pub fn run(args: &OrdersArgs) -> Result<OrderCuts> {
     };
     if args.mount.is_some() || plot_file.is_some() {
         for (path, scene) in args.scenes.iter().zip(&scenes) {
-            if !scene.model.mounts.iter().any(|m| m.name == mount) {
-                return Err(Error::argument(
-                    "--mount",
-                    format!(
-                        "{}: no mount named \"{mount}\" (the scene's mounts: {})",
-                        path.display(),
-                        mount_names(scene).join(", ")
-                    ),
-                ));
-            }
+            scene
+                .model
+                .mount_index(&mount)
+                .map_err(|e| Error::argument("--mount", format!("{}: {e}", path.display())))?;
         }
     }
     let tracking = OrderTracking {
@@ -144,75 +137,9 @@ pub fn run(args: &OrdersArgs) -> Result<OrderCuts> {
     if out.json {
         print_json(&cuts)?;
     } else if out.csv {
-        print_csv(&cuts)?;
+        print_text(cuts.csv())?;
     } else {
-        print_table(&cuts)?;
+        print_text(cuts.table())?;
     }
     Ok(cuts)
-}
-
-fn mount_names(scene: &CheckedScene) -> Vec<&str> {
-    scene.model.mounts.iter().map(|m| m.name.as_str()).collect()
-}
-
-fn print_csv(cuts: &OrderCuts) -> Result<()> {
-    outln!("scene,order,mount,rpm,frequency_hz,tracked_rms_m_s2,tracked_level_db,tracked_phase_deg,steady_rms_m_s2,steady_level_db,steady_phase_deg");
-    for c in &cuts.cuts {
-        let mut scene = String::new();
-        crate::record::columnar::csv_field(&c.scene, &mut scene);
-        for (t, s) in c.tracked.iter().zip(&c.steady) {
-            outln!(
-                "{scene},{},{},{},{},{},{},{},{},{},{}",
-                c.order,
-                c.mount,
-                t.rpm,
-                t.frequency_hz,
-                t.rms_m_s2,
-                t.level_db,
-                t.phase_deg,
-                s.rms_m_s2,
-                s.level_db,
-                s.phase_deg
-            );
-        }
-    }
-    Ok(())
-}
-
-fn print_table(cuts: &OrderCuts) -> Result<()> {
-    let mut scene = None;
-    for c in &cuts.cuts {
-        if scene != Some(&c.scene) {
-            scene = Some(&c.scene);
-            outln!(
-                "{}: order tracking over {} crank revolutions (bandwidth {:.3} orders)",
-                c.scene,
-                cuts.revolutions,
-                cuts.bandwidth_orders
-            );
-            outln!(
-                "{:>6} {:<14} {:>8} {:>11} {:>11} {:>10} {:>10}",
-                "order",
-                "mount",
-                "rpm",
-                "tracked dB",
-                "steady dB",
-                "tracked °",
-                "steady °"
-            );
-        }
-        for (t, s) in c.tracked.iter().zip(&c.steady) {
-            outln!(
-                "{:>6} {:<14} {:>8.0} {:>11.2} {:>11.2} {:>10.1} {:>10.1}",
-                c.order,
-                c.mount,
-                t.rpm,
-                t.level_db,
-                s.level_db,
-                t.phase_deg,
-                s.phase_deg
-            );
-        }
-    }
-    Ok(())
 }

@@ -183,7 +183,7 @@ pub fn run(args: &RunArgs) -> Result<RunSummary> {
     if args.json {
         print_json(&summary)?;
     } else {
-        print_text(&summary.table(&name))?;
+        print_text(summary.table(&name))?;
     }
     Ok(summary)
 }

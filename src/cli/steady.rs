@@ -5,11 +5,9 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::output::{check_distinct, outln, print_json, OutputFile};
+use super::output::{check_distinct, print_json, print_text, OutputFile};
 use crate::error::{Error, Result};
-use crate::metrics::acceleration_level_db;
-use crate::model::Model;
-use crate::plot::{self, FrfSeries};
+use crate::plot;
 use crate::study::{RpmRange, SteadySweep};
 
 /// Arguments of `mountsim steady`.
@@ -99,7 +97,7 @@ pub fn run(args: &SteadyArgs) -> Result<()> {
                 "transmitted acceleration level",
                 "crank speed (rpm)",
                 "level (dB re 1e-6 m/s^2)",
-                &level_series(&model, &sweep),
+                &sweep.level_series(&model),
             )
         })?;
     }
@@ -109,85 +107,10 @@ pub fn run(args: &SteadyArgs) -> Result<()> {
         file.write_text(&text)?;
     }
     if args.json {
-        // Through a JSON value, whose objects' keys are sorted: the form this output has.
-        match sweep.closed_snubbers.as_slice() {
-            [] => print_json(&serde_json::json!({ "points": sweep.points })),
-            closed => print_json(
-                &serde_json::json!({ "points": sweep.points, "closed_snubbers": closed }),
-            ),
-        }
+        print_json(&sweep.to_json())
     } else if args.csv {
-        print_csv(&model, &sweep)
+        print_text(sweep.csv(&model))
     } else {
-        print_table(&model, &sweep)
+        print_text(sweep.table(&model))
     }
-}
-
-/// The levels against rpm: all orders (solid), then each order (dashed).
-fn level_series(model: &Model, sweep: &SteadySweep) -> Vec<FrfSeries> {
-    let curve = |label: String, dashed: bool, rms: &dyn Fn(usize) -> f64| FrfSeries {
-        label,
-        points: (0..sweep.points.len())
-            .map(|i| (sweep.points[i].rpm, acceleration_level_db(rms(i))))
-            .collect(),
-        dashed,
-    };
-    let mut series = vec![curve("all orders".into(), false, &|i| {
-        sweep.points[i].transmitted_rms_m_s2
-    })];
-    for (k, o) in model.orders().iter().enumerate() {
-        series.push(curve(format!("order {o}"), true, &|i| {
-            sweep.points[i].orders[k].transmitted_rms_m_s2
-        }));
-    }
-    series
-}
-
-/// One row per speed: rpm, the overall RMS and each order's.
-fn print_table(model: &Model, sweep: &SteadySweep) -> Result<()> {
-    let mut header = format!("{:>8} {:>14}", "rpm", "RMS m/s^2");
-    for o in model.orders() {
-        header.push_str(&format!(" {:>14}", format!("order {o}")));
-    }
-    outln!("{header}");
-    for r in &sweep.points {
-        let mut row = format!("{:>8.1} {:>14.6e}", r.rpm, r.transmitted_rms_m_s2);
-        for o in &r.orders {
-            row.push_str(&format!(" {:>14.6e}", o.transmitted_rms_m_s2));
-        }
-        outln!("{row}");
-    }
-    Ok(())
-}
-
-/// CSV: one row per speed with the overall, engine and per-order RMS and each mount's
-/// transmitted and bottom-force RMS.
-fn print_csv(model: &Model, sweep: &SteadySweep) -> Result<()> {
-    let mut header = vec![
-        "rpm".to_string(),
-        "transmitted_rms_m_s2".into(),
-        "engine_rms_m_s2".into(),
-    ];
-    for o in model.orders() {
-        header.push(format!("order_{o}_transmitted_rms_m_s2"));
-    }
-    for m in &model.mounts {
-        header.push(format!("{}_transmitted_rms_m_s2", m.name));
-        header.push(format!("{}_bottom_force_rms_n", m.name));
-    }
-    outln!("{}", header.join(","));
-    for r in &sweep.points {
-        let mut row = vec![
-            r.rpm.to_string(),
-            r.transmitted_rms_m_s2.to_string(),
-            r.engine_rms_m_s2.to_string(),
-        ];
-        row.extend(r.orders.iter().map(|o| o.transmitted_rms_m_s2.to_string()));
-        for m in &r.mounts {
-            row.push(m.transmitted_rms_m_s2.to_string());
-            row.push(m.bottom_force_rms_n.to_string());
-        }
-        outln!("{}", row.join(","));
-    }
-    Ok(())
 }

@@ -5,7 +5,11 @@
 
 use std::path::Path;
 
+use std::fmt;
+
 use serde::Serialize;
+
+use super::text::mount_description;
 
 use crate::error::{Error, Result};
 use crate::mount::{LumpedChain, LumpingRule, Mount, MountLumping, SegmentLumping};
@@ -73,6 +77,9 @@ pub struct BandsReport {
     /// The lumped chain, if asked for.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub lumped: Option<LumpedReport>,
+    /// The mount's one-line description ([`mount_description`]), for the table.
+    #[serde(skip)]
+    pub description: String,
 }
 
 impl BandsReport {
@@ -115,6 +122,7 @@ impl BandsReport {
             points,
             stop_bands: bands,
             lumped,
+            description: mount_description(mount),
         })
     }
 
@@ -192,4 +200,103 @@ fn stop_band_report(b: &StopBand) -> StopBandReport {
         lower_open: b.lower_open,
         upper_open: b.upper_open,
     }
+}
+
+impl BandsReport {
+    /// The table `mountsim bands` prints: the mount, the damping, the stop bands of the
+    /// continuum cell (and of the lumped one), then alpha and beta per frequency.
+    pub fn table(&self) -> impl fmt::Display + '_ {
+        fmt::from_fn(move |f| {
+            writeln!(f, "{}", self.description)?;
+            writeln!(f, "damping: {}", self.damping)?;
+            write_stop_bands(
+                f,
+                "stop bands of the continuum cell (undamped edges):",
+                &self.stop_bands,
+            )?;
+            let Some(l) = &self.lumped else {
+                writeln!(f, "{:>12} {:>12} {:>10}", "f Hz", "alpha Np", "beta rad")?;
+                for p in &self.points {
+                    writeln!(
+                        f,
+                        "{:>12.3} {:>12.6} {:>10.6}",
+                        p.frequency_hz, p.alpha, p.beta
+                    )?;
+                }
+                return Ok(());
+            };
+            write_stop_bands(
+                f,
+                &format!(
+                    "stop bands of the lumped cell (f_max {} Hz, elements per segment [{}]):",
+                    l.f_max_hz,
+                    l.element_counts.join(", ")
+                ),
+                &l.stop_bands,
+            )?;
+            writeln!(
+                f,
+                "{:>12} {:>12} {:>10} {:>12} {:>10}",
+                "f Hz", "alpha Np", "beta rad", "lumped alpha", "lumped beta"
+            )?;
+            for (p, q) in self.points.iter().zip(&l.points) {
+                writeln!(
+                    f,
+                    "{:>12.3} {:>12.6} {:>10.6} {:>12.6} {:>10.6}",
+                    p.frequency_hz, p.alpha, p.beta, q.alpha, q.beta
+                )?;
+            }
+            Ok(())
+        })
+    }
+
+    /// alpha and beta per frequency as CSV (the lumped chain's beside them).
+    pub fn csv(&self) -> impl fmt::Display + '_ {
+        fmt::from_fn(move |f| {
+            let Some(l) = &self.lumped else {
+                writeln!(f, "frequency_hz,alpha,beta")?;
+                for p in &self.points {
+                    writeln!(f, "{},{},{}", p.frequency_hz, p.alpha, p.beta)?;
+                }
+                return Ok(());
+            };
+            writeln!(f, "frequency_hz,alpha,beta,lumped_alpha,lumped_beta")?;
+            for (p, q) in self.points.iter().zip(&l.points) {
+                writeln!(
+                    f,
+                    "{},{},{},{},{}",
+                    p.frequency_hz, p.alpha, p.beta, q.alpha, q.beta
+                )?;
+            }
+            Ok(())
+        })
+    }
+}
+
+/// Stop bands under a title: edges (`<`/`>` where a band runs past the range) and the
+/// largest attenuation.
+fn write_stop_bands(
+    f: &mut fmt::Formatter<'_>,
+    title: &str,
+    bands: &[StopBandReport],
+) -> fmt::Result {
+    writeln!(f, "{title}")?;
+    if bands.is_empty() {
+        return writeln!(f, "  none in the range");
+    }
+    writeln!(
+        f,
+        "  {:>14} {:>14} {:>14}",
+        "lower Hz", "upper Hz", "max alpha Np"
+    )?;
+    for b in bands {
+        let edge = |open: bool, mark: &str, hz: f64| match open {
+            true => format!("{mark}{hz:.6}"),
+            false => format!("{hz:.6}"),
+        };
+        let lower = edge(b.lower_open, "<", b.lower_hz);
+        let upper = edge(b.upper_open, ">", b.upper_hz);
+        writeln!(f, "  {lower:>14} {upper:>14} {:>14.6}", b.max_alpha)?;
+    }
+    Ok(())
 }

@@ -3,6 +3,7 @@
 //! map's level along each engine order beside the steady solve's order level at the same
 //! speed, and the natural frequencies below the top of the map (docs/physics.md, section 10).
 
+use std::fmt;
 use std::path::Path;
 
 use serde::Serialize;
@@ -103,6 +104,63 @@ impl CampbellReport {
             natural_frequencies_hz: natural,
             order_lines,
             orders,
+        })
+    }
+}
+
+impl CampbellReport {
+    /// The table `mountsim campbell` prints for `scene` shown up to `f_max_hz`: the frames,
+    /// then the map's level along each order (every 8th frame) against the steady solve's,
+    /// over all mounts.
+    pub fn table<'a>(&'a self, scene: &'a str, f_max_hz: f64) -> impl fmt::Display + 'a {
+        fmt::from_fn(move |f| {
+            let map = &self.map;
+            writeln!(
+                f,
+                "{}: {} frames of {:.4} s (Hann, {:.0} % overlap), resolution {:.2} Hz, spectrum every {:.3} Hz up to {} Hz",
+                scene,
+                map.times_s.len(),
+                map.frame_s,
+                100.0 * map.overlap,
+                map.resolution_hz,
+                map.bin_spacing_hz,
+                f_max_hz
+            )?;
+            writeln!(f, "map level along each order against the steady order level (all mounts), dB re 1e-6 m/s^2:")?;
+            writeln!(
+                f,
+                "{:>6} {:>8} {:>10} {:>10} {:>10}",
+                "order", "rpm", "f Hz", "map dB", "steady dB"
+            )?;
+            for line in self.order_lines.iter().filter(|l| l.map == "all mounts") {
+                for p in line.points.iter().step_by(8) {
+                    writeln!(
+                        f,
+                        "{:>6} {:>8.0} {:>10.1} {:>10.2} {:>10.2}",
+                        line.order, p[0], p[1], p[2], p[3]
+                    )?;
+                }
+            }
+            Ok(())
+        })
+    }
+
+    /// Map number `map`'s grid as CSV (the mounts', then their RMS): rpm, time, frequency and
+    /// level per cell.
+    pub fn csv(&self, map: usize) -> impl fmt::Display + '_ {
+        fmt::from_fn(move |f| {
+            writeln!(f, "rpm,time_s,frequency_hz,level_db")?;
+            let m = &self.map;
+            for (i, row) in m.levels_db[map].iter().enumerate() {
+                for (k, v) in row.iter().enumerate() {
+                    writeln!(
+                        f,
+                        "{},{},{},{}",
+                        m.rpm[i], m.times_s[i], m.frequencies_hz[k], v
+                    )?;
+                }
+            }
+            Ok(())
         })
     }
 }

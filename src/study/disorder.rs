@@ -3,11 +3,13 @@
 //! factor, beside the periodic mount's transmissibility and attenuation ([`crate::disorder`]
 //! holds the physics), with what it cost to compute.
 
+use std::fmt;
 use std::path::Path;
 use std::time::Instant;
 
 use serde::Serialize;
 
+use super::text::mount_description;
 use crate::disorder::{
     ensemble, Disorder, DisorderError, Ensemble, EnsembleParameters, EnsemblePoint, FrequencyGrid,
 };
@@ -43,6 +45,9 @@ pub struct DisorderReport {
     pub threads: usize,
     /// One point per frequency.
     pub points: Vec<EnsemblePoint>,
+    /// The mount's one-line description ([`mount_description`]), for the table.
+    #[serde(skip)]
+    pub description: String,
 }
 
 impl DisorderReport {
@@ -80,6 +85,7 @@ impl DisorderReport {
             wall_time_s,
             threads: rayon::current_num_threads(),
             points,
+            description: mount_description(mount),
         })
     }
 
@@ -90,6 +96,106 @@ impl DisorderReport {
             self.mount, self.cells, self.sigma, self.distribution, self.samples
         )
     }
+}
+
+impl DisorderReport {
+    /// The table `mountsim disorder` prints: the mount, the ensemble, then about 40 rows of
+    /// the percentiles, the localisation factor and the periodic mount's attenuation.
+    pub fn table(&self) -> impl fmt::Display + '_ {
+        fmt::from_fn(move |f| {
+            writeln!(f, "{}", self.description)?;
+            writeln!(
+                f,
+                "disorder: sigma {} ({}), seed {}, {} samples of {} cells; every cell segment's length, diameter and modulus perturbed",
+                self.sigma,
+                match self.distribution.as_str() {
+                    "normal" => "normal, truncated at +-3 sigma",
+                    _ => "uniform on +-sqrt(3) sigma",
+                },
+                self.seed,
+                self.samples,
+                self.cells
+            )?;
+            writeln!(f, "damping: {}", self.damping)?;
+            writeln!(
+                f,
+                "localisation chain: {} cells, standard error from {} batch means; wall time {:.2} s on {} threads",
+                self.chain_cells, self.batches, self.wall_time_s, self.threads
+            )?;
+            writeln!(
+                f,
+                "{:>10} {:>11} {:>9} {:>9} {:>9} {:>9} {:>11} {:>11} {:>9} {:>11}",
+                "f Hz",
+                "periodic dB",
+                "mean dB",
+                "p5 dB",
+                "median dB",
+                "p95 dB",
+                "mean|TR| dB",
+                "gamma Np",
+                "+- Np",
+                "alpha Np"
+            )?;
+            for i in decimated(self.points.len()) {
+                let p = &self.points[i];
+                writeln!(
+                    f,
+                    "{:>10.2} {:>11.3} {:>9.3} {:>9.3} {:>9.3} {:>9.3} {:>11.3} {:>11.4e} {:>9.1e} {:>11.4e}",
+                    p.frequency_hz,
+                    p.periodic_db,
+                    p.mean_db,
+                    p.p5_db,
+                    p.median_db,
+                    p.p95_db,
+                    p.mean_magnitude_db,
+                    p.localisation_np,
+                    p.localisation_error_np,
+                    p.periodic_alpha_np
+                )?;
+            }
+            Ok(())
+        })
+    }
+
+    /// Every point as CSV.
+    pub fn csv(&self) -> impl fmt::Display + '_ {
+        fmt::from_fn(move |f| {
+            writeln!(
+                f,
+                "frequency_hz,periodic_db,mean_db,mean_magnitude_db,p5_db,median_db,p95_db,min_db,max_db,localisation_np,localisation_error_np,periodic_alpha_np,periodic_beta_rad"
+            )?;
+            for p in &self.points {
+                writeln!(
+                    f,
+                    "{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                    p.frequency_hz,
+                    p.periodic_db,
+                    p.mean_db,
+                    p.mean_magnitude_db,
+                    p.p5_db,
+                    p.median_db,
+                    p.p95_db,
+                    p.min_db,
+                    p.max_db,
+                    p.localisation_np,
+                    p.localisation_error_np,
+                    p.periodic_alpha_np,
+                    p.periodic_beta_rad
+                )?;
+            }
+            Ok(())
+        })
+    }
+}
+
+/// The table rows printed: about 40, evenly spaced, the last frequency included.
+fn decimated(n: usize) -> Vec<usize> {
+    let step = n.div_ceil(40).max(1);
+    let mut rows: Vec<usize> = (0..n).step_by(step).collect();
+    if rows.last() != Some(&(n - 1)) {
+        rows.push(n - 1);
+    }
+    rows
 }
 
 /// The stop bands of `mount`'s undamped cell between `f_lo_hz` and `f_hi_hz`, shaded in the

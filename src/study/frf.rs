@@ -5,8 +5,11 @@
 
 use std::path::PathBuf;
 
+use std::fmt;
+
 use serde::Serialize;
 
+use super::text::{columns, mount_description, Column, NumberFormat};
 use crate::error::{Error, Result};
 use crate::export::uff::{AxisQuantity, Dataset58, Dof, FunctionType, Ordinates};
 use crate::mount::{LumpedChain, LumpingRule, Mount, MountLumping, SegmentLumping};
@@ -221,6 +224,9 @@ pub struct FrfReport {
     /// The quantity computed.
     #[serde(skip)]
     pub quantity: FrfQuantity,
+    /// Each mount's one-line description ([`mount_description`]), for the table.
+    #[serde(skip)]
+    pub mount_descriptions: Vec<String>,
 }
 
 impl FrfReport {
@@ -267,6 +273,7 @@ impl FrfReport {
             damping: settings.damping.describe(),
             curves,
             quantity: settings.quantity,
+            mount_descriptions: mounts.iter().map(|(_, m)| mount_description(m)).collect(),
         })
     }
 
@@ -374,4 +381,97 @@ impl FrfReport {
             })
             .collect()
     }
+}
+
+impl FrfReport {
+    /// The table `mountsim frf` prints: each mount's description, then the curves side by
+    /// side, one row per frequency, under a title and the curves' labels.
+    pub fn table(&self) -> impl fmt::Display + '_ {
+        fmt::from_fn(move |f| {
+            for d in &self.mount_descriptions {
+                writeln!(f, "{d}")?;
+            }
+            let Some(curves) = self.curve_columns() else {
+                return Ok(());
+            };
+            match self.quantity {
+                FrfQuantity::DynamicStiffness => writeln!(
+                    f,
+                    "dynamic stiffness (receiver end blocked), damping {}",
+                    self.damping
+                )?,
+                _ => writeln!(
+                    f,
+                    "{} transmissibility, damping {}",
+                    self.kind, self.damping
+                )?,
+            }
+            for (i, c) in self.curves.iter().enumerate() {
+                writeln!(f, "  [{}] {}", i + 1, c.label)?;
+            }
+            write!(f, "{}", columns(&curves, false))?;
+            Ok(())
+        })
+    }
+
+    /// The curves side by side as CSV, one row per frequency.
+    pub fn csv(&self) -> impl fmt::Display + '_ {
+        fmt::from_fn(move |f| {
+            if let Some(curves) = self.curve_columns() {
+                write!(f, "{}", columns(&curves, true))?;
+            }
+            Ok(())
+        })
+    }
+
+    /// The frequency, then each curve's columns (none without a curve or a point).
+    fn curve_columns(&self) -> Option<Vec<Column>> {
+        let first = self.curves.first().filter(|c| !c.points.is_empty())?;
+        let mut all = vec![Column {
+            csv_name: "frequency_hz".into(),
+            heading: "f Hz".into(),
+            format: fixed(12, 3),
+            values: (0..first.points.len())
+                .map(|i| first.points.frequency_hz(i))
+                .collect(),
+        }];
+        for (i, c) in self.curves.iter().enumerate() {
+            for (j, (name, values)) in c.points.columns().into_iter().enumerate() {
+                let (heading, format) = heading_of(name);
+                all.push(Column {
+                    csv_name: format!("{}_{}_{name}", c.mount, c.model),
+                    // The curve's number heads its first column.
+                    heading: match j {
+                        0 => format!("[{}] {heading}", i + 1),
+                        _ => heading,
+                    },
+                    format,
+                    values,
+                });
+            }
+        }
+        Some(all)
+    }
+}
+
+const fn fixed(width: usize, decimals: usize) -> NumberFormat {
+    NumberFormat::Fixed { width, decimals }
+}
+
+/// A curve column's table heading and format (a column not listed keeps its name).
+fn heading_of(name: &str) -> (String, NumberFormat) {
+    let exp = NumberFormat::Exp {
+        width: 12,
+        decimals: 4,
+    };
+    let (heading, format) = match name {
+        "magnitude_db" => ("dB", fixed(10, 3)),
+        "phase_deg" => ("phase", fixed(9, 2)),
+        "transfer_stiffness_n_m" => ("|k21| N/m", exp),
+        "transfer_loss_angle_deg" => ("k21 deg", fixed(9, 2)),
+        "driving_point_stiffness_n_m" => ("|k11| N/m", exp),
+        "driving_point_loss_angle_deg" => ("k11 deg", fixed(9, 2)),
+        other => (other, exp),
+    };
+    (heading.to_string(), format)
 }

@@ -5,6 +5,7 @@
 //! `mountsim material` prints it.
 
 use std::collections::BTreeMap;
+use std::fmt;
 use std::path::Path;
 
 use serde::Serialize;
@@ -229,4 +230,110 @@ fn material_report(r: &ResolvedMaterial, per_decade: usize) -> MaterialReport {
         fit,
         points,
     }
+}
+
+impl MaterialsReport {
+    /// The table `mountsim material` prints: per material its law (the Maxwell terms and
+    /// the fit's errors for a viscoelastic one) and `E'(f)`, `eta(f)` beside the fit's
+    /// target.
+    pub fn table(&self) -> impl fmt::Display + '_ {
+        fmt::from_fn(move |f| {
+            for m in &self.materials {
+                write_material(f, m)?;
+            }
+            Ok(())
+        })
+    }
+
+    /// Every material's curve as CSV (an empty field where there is no target).
+    pub fn csv(&self) -> impl fmt::Display + '_ {
+        fmt::from_fn(move |f| {
+            writeln!(f, "material,frequency_hz,storage_modulus_pa,loss_factor,target_storage_modulus_pa,target_loss_factor")?;
+            let or_empty = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
+            for m in &self.materials {
+                for p in &m.points {
+                    writeln!(
+                        f,
+                        "{},{},{},{},{},{}",
+                        m.name,
+                        p.frequency_hz,
+                        p.storage_modulus_pa,
+                        p.loss_factor,
+                        or_empty(p.target_storage_modulus_pa),
+                        or_empty(p.target_loss_factor)
+                    )?;
+                }
+            }
+            Ok(())
+        })
+    }
+}
+
+fn write_material(f: &mut fmt::Formatter<'_>, m: &MaterialReport) -> fmt::Result {
+    writeln!(
+        f,
+        "{}: {}, density {} kg/m^3",
+        m.name, m.law, m.density_kg_m3
+    )?;
+    if m.terms.is_empty() && m.fit.is_none() && m.law == "hysteretic" {
+        return writeln!(
+            f,
+            "  E {:.6e} Pa, loss factor {} (E* = E (1 + i eta) in the frequency domain, dashpots c = eta k / omega_ref in the time domain)",
+            m.relaxed_modulus_pa, m.loss_factor
+        );
+    }
+    writeln!(
+        f,
+        "  relaxed (static) modulus {:.6e} Pa, glassy modulus {:.6e} Pa, nominal loss factor {}",
+        m.relaxed_modulus_pa, m.glassy_modulus_pa, m.loss_factor
+    )?;
+    writeln!(f, "  {} Maxwell term(s):", m.terms.len())?;
+    writeln!(
+        f,
+        "  {:>14} {:>14} {:>14}",
+        "E_j Pa", "tau_j s", "corner Hz"
+    )?;
+    for t in &m.terms {
+        writeln!(
+            f,
+            "  {:>14.6e} {:>14.6e} {:>14.4}",
+            t.modulus_pa,
+            t.relaxation_time_s,
+            1.0 / (std::f64::consts::TAU * t.relaxation_time_s)
+        )?;
+    }
+    if let Some(fit) = &m.fit {
+        writeln!(
+            f,
+            "  fit over {} to {} Hz: largest E' error {:.3} % at {:.1} Hz, largest loss-factor error {:.3} % at {:.1} Hz ({} check points); E' rises {:.4}x over the band (target {:.4}x)",
+            fit.band_lo_hz,
+            fit.band_hi_hz,
+            100.0 * fit.max_storage_error_rel,
+            fit.max_storage_error_at_hz,
+            100.0 * fit.max_loss_factor_error_rel,
+            fit.max_loss_factor_error_at_hz,
+            fit.points,
+            fit.storage_rise,
+            fit.target_storage_rise
+        )?;
+    }
+    writeln!(
+        f,
+        "  {:>12} {:>14} {:>10} {:>14} {:>10}",
+        "f Hz", "E' Pa", "eta", "target E' Pa", "target eta"
+    )?;
+    for p in &m.points {
+        writeln!(
+            f,
+            "  {:>12.3} {:>14.6e} {:>10.5} {:>14} {:>10}",
+            p.frequency_hz,
+            p.storage_modulus_pa,
+            p.loss_factor,
+            p.target_storage_modulus_pa
+                .map_or("-".to_string(), |v| format!("{v:.6e}")),
+            p.target_loss_factor
+                .map_or("-".to_string(), |v| format!("{v:.5}"))
+        )?;
+    }
+    Ok(())
 }

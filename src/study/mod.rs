@@ -24,6 +24,7 @@ mod modes;
 pub mod orders;
 pub mod run;
 mod steady;
+mod text;
 
 pub use bands::{damping_description, BandPoint, BandsReport, LumpedReport, StopBandReport};
 pub use baseline::{
@@ -50,3 +51,4 @@ pub use steady::{
     MountPhasor, MountRms, OrderRms, RpmRange, RpmRangeError, SteadySpeed, SteadySweep,
     MAX_RANGE_SPEEDS,
 };
+pub use text::mount_description;

@@ -3,6 +3,8 @@
 //! each member's pattern over the mounts), and the torque roll axis with the mode closest to
 //! pure roll about it (docs/physics.md, section 4). `mountsim modes` prints it.
 
+use std::fmt;
+
 use nalgebra::{Unit, Vector3};
 use serde::Serialize;
 
@@ -305,4 +307,108 @@ pub fn closed_in_operating_range(model: &Model, linear: &LinearModel) -> Vec<Clo
         })
         .collect();
     closed_stops(model, linear, &points)
+}
+
+impl ModesReport {
+    /// The table `mountsim modes` prints: the torque roll axis and its roll mode, each
+    /// mode's kinetic energy distribution, the groups with their patterns over the mounts,
+    /// and, for a model with `viscoelastic` springs, how their fixed points converged.
+    pub fn table(&self, viscoelastic: bool) -> impl fmt::Display + '_ {
+        fmt::from_fn(move |f| {
+            let v3 = |v: &[f64; 3]| format!("[{:.4}, {:.4}, {:.4}]", v[0], v[1], v[2]);
+            let tra = &self.tra;
+            writeln!(
+                f,
+                "torque axis {} ({}); torque roll axis {} through the engine's centre of mass, {:.2} deg from it",
+                v3(&tra.torque_axis),
+                tra.torque_axis_source,
+                v3(&tra.direction),
+                tra.angle_from_torque_axis_deg
+            )?;
+            if let (Some(i), Some(s), Some(a)) =
+                (tra.roll_mode, tra.roll_tra_share, tra.roll_axis_angle_deg)
+            {
+                writeln!(
+                    f,
+                    "roll mode: #{} at {:.4} Hz, {:.1} % of its kinetic energy is pure TRA roll; its rotation is {:.2} deg from the TRA",
+                    i + 1,
+                    self.modes[i].frequency_hz,
+                    100.0 * s,
+                    a
+                )?;
+            }
+            writeln!(f, "kinetic energy, % of each mode's:")?;
+            writeln!(
+                f,
+                "{:>4} {:>12} {:>9} | {:>5} {:>5} {:>5} {:>5} {:>5} {:>5} | {:>5} {:>6} | {:>5}  dominant",
+                "#", "f Hz", "zeta", "x", "y", "z", "roll", "pitch", "yaw", "recv", "mounts", "TRA"
+            )?;
+            for (i, m) in self.modes.iter().enumerate() {
+                let e = &m.energy;
+                let pc = |x: f64| format!("{:>5.1}", 100.0 * x);
+                let receiver: f64 = e.receiver.map_or(0.0, |r| r.iter().sum());
+                let engine: Vec<String> = e.engine.iter().map(|x| pc(*x)).collect();
+                writeln!(
+                    f,
+                    "{:>4} {:>12.4} {:>9.5} | {} | {} {:>6.1} | {}  {}",
+                    i + 1,
+                    m.frequency_hz,
+                    m.damping_ratio,
+                    engine.join(" "),
+                    pc(receiver),
+                    100.0 * e.mounts.iter().sum::<f64>(),
+                    pc(m.tra_roll_share),
+                    if m.group.is_some() {
+                        m.dominant.clone()
+                    } else {
+                        format!("{} {:.0} %", m.dominant, 100.0 * m.share)
+                    }
+                )?;
+            }
+            for (g, group) in self.groups.iter().enumerate() {
+                let members: Vec<String> =
+                    group.modes.iter().map(|i| format!("#{}", i + 1)).collect();
+                let per_mount: Vec<String> = self
+                    .mount_names
+                    .iter()
+                    .zip(&group.energy.mounts)
+                    .map(|(n, s)| format!("{n} {:.1} %", 100.0 * s))
+                    .collect();
+                writeln!(
+                    f,
+                    "group {}: modes {} within {:.3} to {:.3} Hz; averaged over the group, {}; per mount: {}",
+                    g + 1,
+                    members.join(" "),
+                    group.from_hz,
+                    group.to_hz,
+                    group.dominant,
+                    per_mount.join(", ")
+                )?;
+                for (i, pattern) in group.modes.iter().zip(&group.patterns) {
+                    let pattern: Vec<String> = self
+                        .mount_names
+                        .iter()
+                        .zip(pattern)
+                        .map(|(n, p)| format!("{n} {p:+.2}"))
+                        .collect();
+                    writeln!(
+                        f,
+                        "  #{} {:.4} Hz, mean chain displacement (largest +1): {}",
+                        i + 1,
+                        self.modes[*i].frequency_hz,
+                        pattern.join(", ")
+                    )?;
+                }
+            }
+            if viscoelastic {
+                writeln!(
+                    f,
+                    "viscoelastic springs at each mode's own frequency (fixed point f = f_i(K(f)), |df/f| < {:e}): at most {} iterations",
+                    crate::linear::MODE_TOLERANCE,
+                    self.modes.iter().map(|m| m.iterations).max().unwrap_or(0)
+                )?;
+            }
+            Ok(())
+        })
+    }
 }

@@ -2,6 +2,7 @@
 //! rpm, tracked from the time-domain run on its crank angle and solved directly by the
 //! steady solve at the same speeds (metrics::orders; docs/physics.md, "Order tracking").
 
+use std::fmt;
 use std::path::{Path, PathBuf};
 
 use num_complex::Complex64;
@@ -250,4 +251,65 @@ fn cuts_of_run(
         });
     }
     Ok(cuts)
+}
+
+impl OrderCuts {
+    /// The table `mountsim orders` prints: per scene, the tracked and steady level and phase
+    /// of each order at each mount and speed.
+    pub fn table(&self) -> impl fmt::Display + '_ {
+        fmt::from_fn(move |f| {
+            let mut scene = None;
+            for c in &self.cuts {
+                if scene != Some(&c.scene) {
+                    scene = Some(&c.scene);
+                    writeln!(
+                        f,
+                        "{}: order tracking over {} crank revolutions (bandwidth {:.3} orders)",
+                        c.scene, self.revolutions, self.bandwidth_orders
+                    )?;
+                    writeln!(
+                        f,
+                        "{:>6} {:<14} {:>8} {:>11} {:>11} {:>10} {:>10}",
+                        "order", "mount", "rpm", "tracked dB", "steady dB", "tracked °", "steady °"
+                    )?;
+                }
+                for (t, s) in c.tracked.iter().zip(&c.steady) {
+                    writeln!(
+                        f,
+                        "{:>6} {:<14} {:>8.0} {:>11.2} {:>11.2} {:>10.1} {:>10.1}",
+                        c.order, c.mount, t.rpm, t.level_db, s.level_db, t.phase_deg, s.phase_deg
+                    )?;
+                }
+            }
+            Ok(())
+        })
+    }
+
+    /// Every cut as CSV: scene, order, mount, rpm, tracked and steady RMS, level and phase.
+    pub fn csv(&self) -> impl fmt::Display + '_ {
+        fmt::from_fn(move |f| {
+            writeln!(f, "scene,order,mount,rpm,frequency_hz,tracked_rms_m_s2,tracked_level_db,tracked_phase_deg,steady_rms_m_s2,steady_level_db,steady_phase_deg")?;
+            for c in &self.cuts {
+                let mut scene = String::new();
+                crate::record::columnar::csv_field(&c.scene, &mut scene);
+                for (t, s) in c.tracked.iter().zip(&c.steady) {
+                    writeln!(
+                        f,
+                        "{scene},{},{},{},{},{},{},{},{},{},{}",
+                        c.order,
+                        c.mount,
+                        t.rpm,
+                        t.frequency_hz,
+                        t.rms_m_s2,
+                        t.level_db,
+                        t.phase_deg,
+                        s.rms_m_s2,
+                        s.level_db,
+                        s.phase_deg
+                    )?;
+                }
+            }
+            Ok(())
+        })
+    }
 }

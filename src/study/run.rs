@@ -13,7 +13,7 @@ use std::sync::atomic::AtomicBool;
 
 use crate::error::{Error, Result};
 use crate::metrics::{MetricsRecorder, RunSummary, SharedMetrics};
-use crate::model::{Model, Receiver};
+use crate::model::Receiver;
 #[cfg(feature = "parquet")]
 use crate::record::columnar::ParquetRecorder;
 use crate::record::columnar::{self, CsvRecorder};
@@ -462,7 +462,7 @@ impl<'s> Run<'s> {
 /// per cell against frequency, docs/physics.md, section 1).
 #[cfg(feature = "rerun")]
 fn rerun_recorder(
-    model: &Model,
+    model: &crate::model::Model,
     sink: &RerunSink,
     geometry: &SceneGeometry,
     display_gain: f64,

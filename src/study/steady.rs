@@ -3,6 +3,7 @@
 //! orders, per mount and per order, with each mount's transmitted phasor per order
 //! (docs/physics.md, sections 4 and 5). `mountsim steady` prints it.
 
+use std::fmt;
 use std::path::Path;
 use std::str::FromStr;
 
@@ -11,8 +12,9 @@ use serde::Serialize;
 use crate::export::uff::{self, AxisQuantity, Dataset58, Dof, FunctionType, Ordinates};
 use crate::linear::clearance::{closed_stops, ClosedStop};
 use crate::linear::{LinearModel, SteadyPoint};
-use crate::metrics::rms_over_mounts;
+use crate::metrics::{acceleration_level_db, rms_over_mounts};
 use crate::model::Model;
+use crate::plot::FrfSeries;
 use crate::tmm::C64;
 
 /// Most speeds in one [`RpmRange`]: each is a steady solve per order.
@@ -272,5 +274,92 @@ impl SteadySweep {
             }
         }
         datasets
+    }
+}
+
+impl SteadySweep {
+    /// The sweep as the JSON value `mountsim steady --json` prints: `points`, and
+    /// `closed_snubbers` when a stop closes. Through a JSON value, whose objects' keys are
+    /// sorted: the form this output has.
+    pub fn to_json(&self) -> serde_json::Value {
+        match self.closed_snubbers.as_slice() {
+            [] => serde_json::json!({ "points": self.points }),
+            closed => serde_json::json!({ "points": self.points, "closed_snubbers": closed }),
+        }
+    }
+
+    /// The levels against rpm for the plot: all orders (solid), then each of `model`'s
+    /// orders (dashed).
+    pub fn level_series(&self, model: &Model) -> Vec<FrfSeries> {
+        let curve = |label: String, dashed: bool, rms: &dyn Fn(usize) -> f64| FrfSeries {
+            label,
+            points: (0..self.points.len())
+                .map(|i| (self.points[i].rpm, acceleration_level_db(rms(i))))
+                .collect(),
+            dashed,
+        };
+        let mut series = vec![curve("all orders".into(), false, &|i| {
+            self.points[i].transmitted_rms_m_s2
+        })];
+        for (k, o) in model.orders().iter().enumerate() {
+            series.push(curve(format!("order {o}"), true, &|i| {
+                self.points[i].orders[k].transmitted_rms_m_s2
+            }));
+        }
+        series
+    }
+
+    /// The table `mountsim steady` prints: one row per speed, the overall RMS and each of
+    /// `model`'s orders'.
+    pub fn table<'a>(&'a self, model: &'a Model) -> impl fmt::Display + 'a {
+        fmt::from_fn(move |f| {
+            write!(f, "{:>8} {:>14}", "rpm", "RMS m/s^2")?;
+            for o in model.orders() {
+                write!(f, " {:>14}", format!("order {o}"))?;
+            }
+            writeln!(f)?;
+            for r in &self.points {
+                write!(f, "{:>8.1} {:>14.6e}", r.rpm, r.transmitted_rms_m_s2)?;
+                for o in &r.orders {
+                    write!(f, " {:>14.6e}", o.transmitted_rms_m_s2)?;
+                }
+                writeln!(f)?;
+            }
+            Ok(())
+        })
+    }
+
+    /// CSV: one row per speed with the overall, engine and per-order RMS and each mount's
+    /// transmitted and bottom-force RMS.
+    pub fn csv<'a>(&'a self, model: &'a Model) -> impl fmt::Display + 'a {
+        fmt::from_fn(move |f| {
+            write!(f, "rpm,transmitted_rms_m_s2,engine_rms_m_s2")?;
+            for o in model.orders() {
+                write!(f, ",order_{o}_transmitted_rms_m_s2")?;
+            }
+            for m in &model.mounts {
+                write!(
+                    f,
+                    ",{0}_transmitted_rms_m_s2,{0}_bottom_force_rms_n",
+                    m.name
+                )?;
+            }
+            writeln!(f)?;
+            for r in &self.points {
+                write!(
+                    f,
+                    "{},{},{}",
+                    r.rpm, r.transmitted_rms_m_s2, r.engine_rms_m_s2
+                )?;
+                for o in &r.orders {
+                    write!(f, ",{}", o.transmitted_rms_m_s2)?;
+                }
+                for m in &r.mounts {
+                    write!(f, ",{},{}", m.transmitted_rms_m_s2, m.bottom_force_rms_n)?;
+                }
+                writeln!(f)?;
+            }
+            Ok(())
+        })
     }
 }

@@ -4,13 +4,11 @@
 
 mod file;
 mod recordings;
-mod table;
 
 use std::path::{Path, PathBuf};
 
 pub use file::OutputFile;
 pub use recordings::RunPaths;
-pub use table::{print_columns, Column, NumberFormat};
 
 /// `println!` that returns [`Error::Stdout`] instead of panicking when standard output
 /// cannot be written (a closed pipe, as in `mountsim bands ... | head`, or a full disk).
@@ -35,7 +33,7 @@ pub fn print_json(value: &impl serde::Serialize) -> Result<()> {
 }
 
 /// Prints a report's text (its lines end in newlines) on standard output.
-pub fn print_text(text: &impl std::fmt::Display) -> Result<()> {
+pub fn print_text(text: impl std::fmt::Display) -> Result<()> {
     use std::io::Write as _;
     write!(std::io::stdout().lock(), "{text}").map_err(Error::Stdout)
 }
