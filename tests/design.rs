@@ -605,3 +605,112 @@ fn a_spec_with_its_own_viscoelastic_rubber_designs_with_it() {
     );
     assert!((a / c - 1.0).abs() < 0.01, "adaptive {a}, confirmed {c}");
 }
+
+/// The fast paths of a candidate's evaluation against the dense solves of the same lumped
+/// model, on the benchmarked 2-cell candidate of the shipped spec (chains lumped for 600 Hz,
+/// 280 coordinates): the static solves with the chains condensed against a dense LU; the modes from the structured mass factor against the dense Cholesky
+/// inverse and products ([`LinearModel::modes_with`]); the steady state with the chains
+/// condensed (and shared between identical mounts) against the uncondensed dense solve
+/// ([`LinearModel::steady_full`]); and the objective on the grid of either set of modes.
+#[test]
+fn the_fast_candidate_evaluation_equals_the_dense_solves() {
+    let problem = read_design_spec(&at_root("scenes/design-standard.json")).expect("the spec");
+    let x = vec![0.25, 0.2, 0.3, 0.1, 0.0, 0.3];
+    let (design, _) = mountsim::design::candidate::decode(&problem, &x);
+    let file = design.mount_file("", &problem.spec.materials);
+    let (_, model) = model_with_mount(&problem, &file).expect("a model");
+    let reference = LinearModel::assemble(&model);
+    let linear = linear_about_rest(&model, &reference).expect("a rest state");
+    assert!(linear.dofs.total > 200, "{} coordinates", linear.dofs.total);
+    let dense = linear.modes_with(&linear.stiffness, &linear.damping);
+    let fast = linear.modes_structured(&linear.stiffness, &linear.damping);
+    assert_eq!(dense.len(), fast.len());
+    // The eigen solver's backward error is rounding times the largest eigenvalue, so each
+    // `f^2` may move by that much: relative to `f_max^2`, not to `f^2`.
+    let f_max = dense.last().expect("modes").0;
+    let (mut worst_f2, mut worst_zeta, mut worst_scaled) = (0.0f64, 0.0f64, 0.0f64);
+    for (i, (d, f)) in dense.iter().zip(&fast).enumerate() {
+        let f2_error = (d.0 * d.0 - f.0 * f.0).abs() / (f_max * f_max);
+        // Undamped modes (zeta at rounding level, 1e-17) compare absolutely.
+        let zeta_error = (d.1 - f.1).abs() / d.1.abs().max(1e-6);
+        // A mode shape is fixed to rounding times `f_max^2` over the gap in `f^2` to its
+        // nearest neighbour, and its damping ratio with it.
+        let gap = [i.checked_sub(1), Some(i + 1)]
+            .into_iter()
+            .flatten()
+            .filter_map(|j| dense.get(j))
+            .map(|o| (o.0 * o.0 - d.0 * d.0).abs())
+            .fold(f64::INFINITY, f64::min);
+        let scaled = zeta_error / (f64::EPSILON * f_max * f_max / gap);
+        worst_f2 = worst_f2.max(f2_error);
+        worst_zeta = worst_zeta.max(zeta_error);
+        worst_scaled = worst_scaled.max(scaled);
+    }
+    eprintln!(
+        "{} modes up to {f_max:.0} Hz: f^2 within {worst_f2:.1e} of f_max^2, damping ratios within {worst_zeta:.1e} ({worst_scaled:.1} times rounding f_max^2 / gap)",
+        dense.len()
+    );
+    assert!(worst_f2 < 1e-13, "f^2 off by {worst_f2:e} of f_max^2");
+    assert!(
+        worst_scaled < 1e2,
+        "damping ratios off by {worst_scaled} times rounding"
+    );
+    // The static balance with the chains condensed against the dense LU, on the tangent
+    // stiffness about the rest state and on the reference's equilibrium.
+    let condensed = reference.static_equilibrium().expect("an equilibrium");
+    let full = reference
+        .solve_static_dense(&reference.stiffness, &reference.gravity_load)
+        .expect("an equilibrium");
+    let static_error = (&condensed - &full).amax() / full.amax();
+    let load = &linear.gravity_load;
+    let tangent = linear
+        .solve_static(&linear.stiffness, load)
+        .expect("a solve");
+    let tangent_full = linear
+        .solve_static_dense(&linear.stiffness, load)
+        .expect("a solve");
+    let tangent_error = (&tangent - &tangent_full).amax() / tangent_full.amax();
+    eprintln!(
+        "static solves, condensed against the dense LU: within {static_error:.1e} (reference), {tangent_error:.1e} (about the rest state)"
+    );
+    assert!(static_error < 1e-9 && tangent_error < 1e-9);
+    let orders = model.orders();
+    let mut worst_steady = 0.0f64;
+    for rpm in [1000.0, 2300.0, 4100.0, 6000.0] {
+        let condensed = linear.steady(&model, rpm);
+        let full = linear.steady_full(&model, rpm);
+        for (c, f) in condensed.orders.iter().zip(&full.orders) {
+            for (a, b) in c.transmitted_m_s2.iter().zip(&f.transmitted_m_s2) {
+                worst_steady = worst_steady.max((a - b).norm() / b.norm());
+            }
+        }
+    }
+    eprintln!("steady, condensed against the dense solve: within {worst_steady:.1e}");
+    assert!(worst_steady < 1e-9, "steady off by {worst_steady:e}");
+    let grid_of = |modes: &[(f64, f64, nalgebra::DVector<f64>)]| {
+        let resonances: Vec<(f64, f64)> = modes
+            .iter()
+            .filter(|m| m.0 > 0.0)
+            .map(|m| (m.0, m.1))
+            .collect();
+        adaptive_rpm_grid(
+            1000.0,
+            6000.0,
+            &orders,
+            &resonances,
+            problem.search.base_step_rpm,
+            problem.search.points_per_half_width,
+        )
+    };
+    let on_dense = RpmCurve::new(&linear, &model, grid_of(&dense), &orders).overall_rms_m_s2();
+    let on_fast = RpmCurve::new(&linear, &model, grid_of(&fast), &orders).overall_rms_m_s2();
+    let objective = mountsim::design::search::evaluate_point(&problem, String::new(), x, true)
+        .objective
+        .expect("an objective");
+    eprintln!(
+        "objective {objective:.15e} m/s^2; on the dense modes' grid {on_dense:.15e}, relative {:.1e}",
+        (objective / on_dense - 1.0).abs()
+    );
+    assert!((on_fast / on_dense - 1.0).abs() < 1e-9);
+    assert!((objective / on_fast - 1.0).abs() < 1e-12);
+}

@@ -2,6 +2,7 @@
 //! that resolves every resonance crossing of the candidate, and the stop-band coverage of
 //! a frequency band from the cell's transfer matrix.
 
+use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 use super::spec::Objective;
@@ -36,7 +37,7 @@ use crate::tmm::{stop_bands, Damping};
 pub fn resonances(linear: &LinearModel, f_max_hz: f64) -> Vec<(f64, f64)> {
     if linear.viscoelastic.is_empty() {
         return linear
-            .modes()
+            .modes_structured(&linear.stiffness, &linear.damping)
             .into_iter()
             .filter(|(f, _, _)| *f > 0.0)
             .map(|(f, z, _)| (f, z))
@@ -63,18 +64,25 @@ pub fn resonances(linear: &LinearModel, f_max_hz: f64) -> Vec<(f64, f64)> {
     let nodes: Vec<f64> = (0..n)
         .map(|k| 0.5 * (1.0 - (std::f64::consts::PI * k as f64 / (n - 1) as f64).cos()))
         .collect();
-    // Per node, per mode: (omega^2, phi^T C0 phi, phi^T D phi), phi mass-normalised.
+    // Per node, per mode: (omega^2, phi^T C0 phi, phi^T D phi), phi mass-normalised. The
+    // matrices are sparse (chains are tridiagonal), so the quadratic forms run over their
+    // nonzeros.
+    let (mass, damping, change) = (nonzeros(&linear.mass), nonzeros(c0), nonzeros(&d));
     let at_nodes: Vec<Vec<[f64; 3]>> = nodes
         .iter()
         .map(|&sigma| {
             let k = k0 + &d * sigma;
             linear
-                .modes_with(&k, c0)
+                .modes_structured(&k, c0)
                 .into_iter()
                 .map(|(f, _, phi)| {
-                    let m = phi.dot(&(&linear.mass * &phi));
+                    let m = quadratic_form(&mass, &phi);
                     let w = tau * f;
-                    [w * w, phi.dot(&(c0 * &phi)) / m, phi.dot(&(&d * &phi)) / m]
+                    [
+                        w * w,
+                        quadratic_form(&damping, &phi) / m,
+                        quadratic_form(&change, &phi) / m,
+                    ]
                 })
                 .collect()
         })
@@ -107,6 +115,24 @@ pub fn resonances(linear: &LinearModel, f_max_hz: f64) -> Vec<(f64, f64)> {
         out.push((f, zeta));
     }
     out
+}
+
+/// The nonzero entries `(row, column, value)` of `a`.
+fn nonzeros(a: &DMatrix<f64>) -> Vec<(usize, usize, f64)> {
+    let mut out = Vec::new();
+    for j in 0..a.ncols() {
+        for i in 0..a.nrows() {
+            if a[(i, j)] != 0.0 {
+                out.push((i, j, a[(i, j)]));
+            }
+        }
+    }
+    out
+}
+
+/// `x^T A x` over the nonzeros of `A`.
+fn quadratic_form(a: &[(usize, usize, f64)], x: &DVector<f64>) -> f64 {
+    a.iter().map(|&(i, j, v)| x[i] * v * x[j]).sum()
 }
 
 /// The Chebyshev-Lobatto nodes of [`resonances`]' interpolation in the stiffness parameter:

@@ -17,7 +17,8 @@
 //! starting from the linear equilibrium. Each iteration assembles the tangent stiffness
 //! about the present state ([`LinearModel::about`]: the levers and inertia of the turned
 //! bodies, and the geometric stiffness `-[f]x [r]x` of the static forces there) and updates
-//! `x += dx`, `R <- exp([dtheta]x) R`, `u += du` with `K_t ds = r`. It stops when the
+//! `x += dx`, `R <- exp([dtheta]x) R`, `u += du` with `K_t ds = r` (solved with the chains
+//! condensed, [`LinearModel::solve_static`]). It stops when the
 //! residual no longer falls (at rounding), at most [`NEWTON_MAX_ITERATIONS`] times.
 
 use nalgebra::{DVector, UnitQuaternion, Vector3};
@@ -164,7 +165,7 @@ impl RestState {
                 break;
             }
             let r = rest.residual(model, &linear.dofs);
-            let Some(step) = linear.stiffness.clone().lu().solve(&r) else {
+            let Some(step) = linear.solve_static(&linear.stiffness, &r) else {
                 break;
             };
             let next = rest.moved_by(model, &step, &linear.dofs);

@@ -37,6 +37,7 @@
 //! exceeds the glassy one.
 
 pub mod clearance;
+mod condensation;
 mod equilibrium;
 mod steady;
 
@@ -500,10 +501,12 @@ impl LinearModel {
         }
     }
 
-    /// The static equilibrium under gravity: `K q = f_g`.
+    /// The static equilibrium under gravity: `K q = f_g`, with the chains condensed
+    /// ([`LinearModel::solve_static`]).
     pub fn static_equilibrium(&self) -> Result<DVector<f64>> {
-        let lu = self.stiffness.clone().lu();
-        let q = lu.solve(&self.gravity_load).ok_or_else(|| Error::Argument {
+        let q = self
+            .solve_static(&self.stiffness, &self.gravity_load)
+            .ok_or_else(|| Error::Argument {
             argument: "scene".into(),
             reason: "the model has no static equilibrium: a rigid-body motion is free (add ground springs or mounts)".into(),
         })?;
@@ -514,6 +517,20 @@ impl LinearModel {
             });
         }
         Ok(q)
+    }
+
+    /// Solves `k q = f` for a stiffness `k` of this model's layout (the chain blocks
+    /// tridiagonal) by static condensation of the chains: a tridiagonal sweep per chain and
+    /// a dense LU over the body DOFs only (docs/physics.md section 3). A matrix of another
+    /// layout is solved by a dense LU. `None` if `k` is singular.
+    pub fn solve_static(&self, k: &DMatrix<f64>, f: &DVector<f64>) -> Option<DVector<f64>> {
+        condensation::solve(k, f, &self.dofs)
+    }
+
+    /// The dense LU solve of `k q = f` over all coordinates, the reference
+    /// [`LinearModel::solve_static`] is checked against.
+    pub fn solve_static_dense(&self, k: &DMatrix<f64>, f: &DVector<f64>) -> Option<DVector<f64>> {
+        k.clone().lu().solve(f)
     }
 
     /// The largest stable steps of the explicit integrators: `(body_dt_s, chain_dt_s)`.
@@ -624,6 +641,105 @@ impl LinearModel {
                 let c = phi.dot(&(damping * &phi));
                 let zeta = if omega > 0.0 {
                     c / (2.0 * omega * m)
+                } else {
+                    0.0
+                };
+                (omega / std::f64::consts::TAU, zeta, phi)
+            })
+            .collect();
+        modes.sort_by(|a, b| a.0.total_cmp(&b.0));
+        modes
+    }
+
+    /// The natural modes of `(stiffness, M)` with modal damping ratios from `damping`, as
+    /// [`LinearModel::modes_with`] gives them, computed with the mass matrix's layout: a
+    /// dense block over the body DOFs and a diagonal over the chain nodes
+    /// ([`LinearModel::mass`]). Its Cholesky factor `L` is then the body block's factor
+    /// beside `sqrt(m_i)`, so `A = L^-1 K L^-T` is formed in `O(n^2)` (the chain entries
+    /// are `K_ij / sqrt(m_i m_j)`) instead of by a dense inverse and two dense products, and
+    /// each mode's `phi = L^-T y`, `phi^T M phi` and `phi^T C phi` cost `O(n)` with `C`'s
+    /// nonzeros; the eigen solve of `A` is the same. Agrees with the dense
+    /// [`LinearModel::modes_with`] to rounding (`tests/design.rs`). A mass matrix of another
+    /// layout takes the dense path.
+    pub fn modes_structured(
+        &self,
+        stiffness: &DMatrix<f64>,
+        damping: &DMatrix<f64>,
+    ) -> Vec<(f64, f64, DVector<f64>)> {
+        let n = self.dofs.total;
+        let nb = self.dofs.bodies();
+        let m = &self.mass;
+        let layout_holds = (0..n)
+            .all(|i| (0..n).all(|j| i == j || (i < nb && j < nb) || m[(i, j)] == 0.0))
+            && (nb..n).all(|i| m[(i, i)] > 0.0);
+        if !layout_holds {
+            return self.modes_of(stiffness, damping);
+        }
+        let Some(body) = m.view((0, 0), (nb, nb)).into_owned().cholesky() else {
+            return Vec::new();
+        };
+        let Some(w) = body.l().try_inverse() else {
+            return Vec::new();
+        };
+        // `L^-1` is `w` on the body DOFs and `1 / sqrt(m_i)` on the chain nodes.
+        let scale: Vec<f64> = (nb..n).map(|i| 1.0 / m[(i, i)].sqrt()).collect();
+        let mut a = DMatrix::<f64>::zeros(n, n);
+        let a_bb = &w * stiffness.view((0, 0), (nb, nb)) * w.transpose();
+        a.view_mut((0, 0), (nb, nb)).copy_from(&a_bb);
+        let mut a_bc = &w * stiffness.view((0, nb), (nb, n - nb));
+        for (j, s) in scale.iter().enumerate() {
+            a_bc.column_mut(j).scale_mut(*s);
+        }
+        a.view_mut((0, nb), (nb, n - nb)).copy_from(&a_bc);
+        a.view_mut((nb, 0), (n - nb, nb))
+            .copy_from(&a_bc.transpose());
+        for j in nb..n {
+            for i in nb..n {
+                let k = stiffness[(i, j)];
+                if k != 0.0 {
+                    a[(i, j)] = scale[i - nb] * k * scale[j - nb];
+                }
+            }
+        }
+        for j in 0..n {
+            for i in j + 1..n {
+                let mean = 0.5 * (a[(i, j)] + a[(j, i)]);
+                a[(i, j)] = mean;
+                a[(j, i)] = mean;
+            }
+        }
+        let Some(eig) = SymmetricEigen::try_new(a, f64::EPSILON, EIGEN_MAX_ITERATIONS) else {
+            return Vec::new();
+        };
+        let c_entries: Vec<(usize, usize, f64)> = (0..n)
+            .flat_map(|j| (0..n).map(move |i| (i, j)))
+            .filter_map(|(i, j)| {
+                let c = damping[(i, j)];
+                (c != 0.0).then_some((i, j, c))
+            })
+            .collect();
+        let w_t = w.transpose();
+        let mut modes: Vec<(f64, f64, DVector<f64>)> = eig
+            .eigenvalues
+            .iter()
+            .zip(eig.eigenvectors.column_iter())
+            .map(|(&lambda, y)| {
+                let mut phi = DVector::<f64>::zeros(n);
+                let phi_b = &w_t * y.rows(0, nb);
+                phi.rows_mut(0, nb).copy_from(&phi_b);
+                for (i, s) in scale.iter().enumerate() {
+                    phi[nb + i] = s * y[nb + i];
+                }
+                let body_mass = m.view((0, 0), (nb, nb));
+                let mut modal_mass = phi_b.dot(&(body_mass * &phi_b));
+                for i in nb..n {
+                    modal_mass += m[(i, i)] * phi[i] * phi[i];
+                }
+                let modal_damping: f64 =
+                    c_entries.iter().map(|&(i, j, c)| c * phi[i] * phi[j]).sum();
+                let omega = lambda.max(0.0).sqrt();
+                let zeta = if omega > 0.0 {
+                    modal_damping / (2.0 * omega * modal_mass)
                 } else {
                     0.0
                 };

@@ -5,7 +5,7 @@ use num_complex::Complex64;
 
 use super::LinearModel;
 use crate::model::{rpm_to_rad_s, Model, MountModel};
-use crate::tmm::{point_mass, spring, TransferMatrix};
+use crate::tmm::TransferMatrix;
 
 /// The response at one order.
 #[derive(Debug, Clone, PartialEq)]
@@ -79,18 +79,42 @@ fn spring_stiffness(mount: &MountModel, j: usize, omega: f64) -> Complex64 {
 }
 
 /// The transfer matrix of a chain without its end masses at `omega`:
-/// `S(k*_(N-1)) M(m_(N-1)) ... M(m_1) S(k*_0)`.
+/// `S(k*_(N-1)) M(m_(N-1)) ... M(m_1) S(k*_0)`. Each factor changes one row of the product:
+/// `S(k*)` takes `1 / k*` times the force row from the displacement row, `M(m)` adds
+/// `omega^2 m` times the displacement row to the force row, so the sweep costs two
+/// complex multiply-adds per factor instead of a 2x2 product.
 fn inner_chain_matrix(mount: &MountModel, omega: f64) -> TransferMatrix {
     let masses = mount.chain.node_masses_kg();
-    let mut t = point_mass(0.0, 0.0);
+    let one = Complex64::new(1.0, 0.0);
+    let zero = Complex64::new(0.0, 0.0);
+    let (mut a, mut b, mut c, mut d) = (one, zero, zero, one);
     let last = masses.len() - 1;
     for j in 0..mount.chain.springs().len() {
-        t = spring(spring_stiffness(mount, j, omega)) * t;
+        let flexibility = -one / spring_stiffness(mount, j, omega);
+        a += flexibility * c;
+        b += flexibility * d;
         if j + 1 < last {
-            t = point_mass(masses[j + 1], omega) * t;
+            let inertia = omega * omega * masses[j + 1];
+            c += a * inertia;
+            d += b * inertia;
         }
     }
-    t
+    TransferMatrix::new(a, b, c, d)
+}
+
+/// For each mount, the first earlier mount with the same chain and dashpots (whose condensed
+/// chain it can share at every frequency), or `None`.
+fn same_chain_as(model: &Model) -> Vec<Option<usize>> {
+    model
+        .mounts
+        .iter()
+        .enumerate()
+        .map(|(i, m)| {
+            model.mounts[..i]
+                .iter()
+                .position(|o| o.chain == m.chain && o.dashpots_n_s_m == m.dashpots_n_s_m)
+        })
+        .collect()
 }
 
 impl LinearModel {
@@ -132,6 +156,7 @@ impl LinearModel {
     pub fn steady(&self, model: &Model, rpm: f64) -> SteadyPoint {
         let omega = rpm_to_rad_s(rpm);
         let nb = self.dofs.bodies();
+        let sharing = same_chain_as(model);
         let orders = model
             .orders()
             .into_iter()
@@ -147,8 +172,13 @@ impl LinearModel {
                     }
                 }
                 let mut condensed = Vec::with_capacity(model.mounts.len());
-                for (m, maps) in model.mounts.iter().zip(&self.mounts) {
-                    let t = inner_chain_matrix(m, w);
+                let mut chains: Vec<TransferMatrix> = Vec::with_capacity(model.mounts.len());
+                for ((m, maps), same) in model.mounts.iter().zip(&self.mounts).zip(&sharing) {
+                    let t = match same {
+                        Some(earlier) => chains[*earlier],
+                        None => inner_chain_matrix(m, w),
+                    };
+                    chains.push(t);
                     let (a, b, d) = (t[(0, 0)], t[(0, 1)], t[(1, 1)]);
                     let k_ee = -a / b;
                     let k_en = Complex64::new(1.0, 0.0) / b;
