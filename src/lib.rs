@@ -205,7 +205,9 @@ fn free_motion_error(path: &Path, linear: &linear::LinearModel) -> Error {
         "rotation about y",
         "rotation about z",
     ];
-    let modes = linear.modes();
+    // The dense solve, whose order among the degenerate free motions the messages in
+    // tests/bad_inputs/ were written from.
+    let modes = linear.modes_with(&linear.stiffness, &linear.damping);
     let Some((_, _, shape)) = modes.first() else {
         return Error::field(
             path,

@@ -600,20 +600,23 @@ impl LinearModel {
     /// their relaxed stiffness and no damping here; [`LinearModel::modes_below`] evaluates
     /// them at each mode's own frequency.
     pub fn modes(&self) -> Vec<(f64, f64, DVector<f64>)> {
-        self.modes_of(&self.stiffness, &self.damping)
+        self.modes_structured(&self.stiffness, &self.damping)
     }
 
-    /// The natural modes of `(stiffness, M)`, with modal damping ratios from `damping`, as
-    /// [`LinearModel::modes`] computes them for the model's own matrices.
+    /// The natural modes of `(stiffness, M)`, with modal damping ratios from `damping`, by
+    /// dense products over all coordinates: `L^-1` by a dense inverse of the mass matrix's
+    /// Cholesky factor, `A = L^-1 K L^-T` and each mode's quadratic forms by dense products.
+    /// The reference [`LinearModel::modes_structured`] (which [`LinearModel::modes`] uses) is
+    /// checked against.
     pub fn modes_with(
         &self,
         stiffness: &DMatrix<f64>,
         damping: &DMatrix<f64>,
     ) -> Vec<(f64, f64, DVector<f64>)> {
-        self.modes_of(stiffness, damping)
+        self.modes_dense(stiffness, damping)
     }
 
-    fn modes_of(
+    fn modes_dense(
         &self,
         stiffness: &DMatrix<f64>,
         damping: &DMatrix<f64>,
@@ -651,8 +654,8 @@ impl LinearModel {
         modes
     }
 
-    /// The natural modes of `(stiffness, M)` with modal damping ratios from `damping`, as
-    /// [`LinearModel::modes_with`] gives them, computed with the mass matrix's layout: a
+    /// The natural modes of `(stiffness, M)` with modal damping ratios from `damping`,
+    /// ascending, as the dense [`LinearModel::modes_with`] gives them, computed with the mass matrix's layout: a
     /// dense block over the body DOFs and a diagonal over the chain nodes
     /// ([`LinearModel::mass`]). Its Cholesky factor `L` is then the body block's factor
     /// beside `sqrt(m_i)`, so `A = L^-1 K L^-T` is formed in `O(n^2)` (the chain entries
@@ -673,7 +676,7 @@ impl LinearModel {
             .all(|i| (0..n).all(|j| i == j || (i < nb && j < nb) || m[(i, j)] == 0.0))
             && (nb..n).all(|i| m[(i, i)] > 0.0);
         if !layout_holds {
-            return self.modes_of(stiffness, damping);
+            return self.modes_dense(stiffness, damping);
         }
         let Some(body) = m.view((0, 0), (nb, nb)).into_owned().cholesky() else {
             return Vec::new();
@@ -805,7 +808,7 @@ impl LinearModel {
             let mut mode = None;
             while iterations < MODE_MAX_ITERATIONS {
                 let (k, c) = self.matrices_at(std::f64::consts::TAU * f);
-                let modes = self.modes_of(&k, &c);
+                let modes = self.modes_structured(&k, &c);
                 let Some(m) = modes.into_iter().nth(i) else {
                     break;
                 };
