@@ -32,6 +32,7 @@ pub struct BandSeries {
 }
 
 /// One transmissibility curve to draw.
+#[derive(Debug, Clone)]
 pub struct FrfSeries {
     /// Legend label.
     pub label: String,
@@ -226,17 +227,29 @@ where
         .map_err(err)
 }
 
+/// How a curve is labelled in the legend.
+#[derive(Debug, Clone, Copy)]
+enum Legend<'a> {
+    /// Not at all.
+    None,
+    /// By a short solid line.
+    Line(&'a str),
+    /// By a short line that shows the curve's dashing: two strokes, with a gap between them
+    /// for a dashed curve, touching for a solid one.
+    Dashing(&'a str),
+}
+
 /// `data` as a line in `color`, 2 pixels wide, dashed (8 on, 5 off) if `dashed`, labelled
-/// in the legend by a short line if `label`.
-fn draw_curve<DB, X, Y>(
-    chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
+/// in the legend as `legend` says.
+fn draw_curve<'a, DB, X, Y>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
     data: Vec<(f64, f64)>,
     color: RGBColor,
     dashed: bool,
-    label: Option<&str>,
+    legend: Legend<'_>,
 ) -> PlotResult
 where
-    DB: DrawingBackend,
+    DB: DrawingBackend + 'a,
     DB::ErrorType: 'static,
     X: Ranged<ValueType = f64>,
     Y: Ranged<ValueType = f64>,
@@ -251,10 +264,21 @@ where
             .draw_series(LineSeries::new(data, style))
             .map_err(err)?
     };
-    if let Some(label) = label {
-        drawn.label(label).legend(move |(x, y)| {
-            PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-        });
+    match legend {
+        Legend::None => {}
+        Legend::Line(label) => {
+            drawn.label(label).legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+            });
+        }
+        Legend::Dashing(label) => {
+            let gap = if dashed { 4 } else { 0 };
+            drawn.label(label).legend(move |(x, y)| {
+                EmptyElement::at((x, y))
+                    + PathElement::new(vec![(0, 0), (10 - gap, 0)], color.stroke_width(2))
+                    + PathElement::new(vec![(10 + gap, 0), (20, 0)], color.stroke_width(2))
+            });
+        }
     }
     Ok(())
 }
@@ -334,7 +358,11 @@ where
                 .iter()
                 .map(|p| (p.0, if panel == 0 { p.1 } else { p.2 }))
                 .collect();
-            let label = (panel == 0).then_some(s.label.as_str());
+            let label = if panel == 0 {
+                Legend::Line(&s.label)
+            } else {
+                Legend::None
+            };
             draw_curve(&mut chart, data, color, false, label)?;
         }
         if panel == 0 {
@@ -403,7 +431,7 @@ where
     for (i, s) in series.iter().enumerate() {
         let color = COLORS[i % COLORS.len()];
         let data: Vec<(f64, f64)> = s.points.iter().map(|p| (p.0, p.1.max(y_min))).collect();
-        draw_curve(&mut chart, data, color, s.dashed, Some(&s.label))?;
+        draw_curve(&mut chart, data, color, s.dashed, Legend::Line(&s.label))?;
     }
     legend(&mut chart, SeriesLabelPosition::LowerLeft)?;
     root.present().map_err(err)
@@ -471,7 +499,7 @@ where
             let color = COLORS[i % COLORS.len()];
             let data: Vec<(f64, f64)> =
                 s.points.iter().map(|p| (p[0], p[mag].max(k_min))).collect();
-            draw_curve(&mut chart, data, color, s.dashed, Some(&s.label))?;
+            draw_curve(&mut chart, data, color, s.dashed, Legend::Line(&s.label))?;
         }
         legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
 
@@ -484,7 +512,7 @@ where
         for (i, s) in series.iter().enumerate() {
             let color = COLORS[i % COLORS.len()];
             for run in unwrapped_runs(s.points.iter().map(|p| (p[0], p[ang]))) {
-                draw_curve(&mut chart, run, color, s.dashed, None)?;
+                draw_curve(&mut chart, run, color, s.dashed, Legend::None)?;
             }
         }
     }

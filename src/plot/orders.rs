@@ -6,8 +6,8 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::{
-    draw_curve, err, legend, render, titled_page, unwrapped_runs, Frame, PlotError, PlotResult,
-    COLORS,
+    draw_curve, err, legend, render, titled_page, unwrapped_runs, Frame, Legend, PlotError,
+    PlotResult, COLORS,
 };
 use std::path::Path;
 
@@ -74,24 +74,8 @@ where
             .chart(&areas[col], r_lo..r_hi, y_min..y_max)?;
         for s in &panel.series {
             let color = COLORS[s.color % COLORS.len()];
-            let style = color.stroke_width(2);
             let data: Vec<(f64, f64)> = s.points.iter().map(|p| (p.0, p.1.max(y_min))).collect();
-            let drawn = if s.dashed {
-                chart
-                    .draw_series(DashedLineSeries::new(data, 8, 5, style))
-                    .map_err(err)?
-            } else {
-                chart
-                    .draw_series(LineSeries::new(data, style))
-                    .map_err(err)?
-            };
-            // Two segments with a gap for a dashed curve, touching for a solid one.
-            let gap = if s.dashed { 4 } else { 0 };
-            drawn.label(s.label.clone()).legend(move |(x, y)| {
-                EmptyElement::at((x, y))
-                    + PathElement::new(vec![(0, 0), (10 - gap, 0)], color.stroke_width(2))
-                    + PathElement::new(vec![(10 + gap, 0), (20, 0)], color.stroke_width(2))
-            });
+            draw_curve(&mut chart, data, color, s.dashed, Legend::Dashing(&s.label))?;
         }
         legend(&mut chart, SeriesLabelPosition::LowerRight)?;
 
@@ -103,7 +87,7 @@ where
         for s in &panel.series {
             let color = COLORS[s.color % COLORS.len()];
             for run in unwrapped_runs(s.points.iter().map(|p| (p.0, p.2))) {
-                draw_curve(&mut chart, run, color, s.dashed, None)?;
+                draw_curve(&mut chart, run, color, s.dashed, Legend::None)?;
             }
         }
     }

@@ -10,6 +10,7 @@ use plotters::prelude::*;
 use super::{err, render, PlotError, PlotResult, COLORS};
 
 /// One curve of a panel.
+#[derive(Debug, Clone)]
 pub struct TimeSeries {
     /// Legend label.
     pub label: String,
@@ -19,6 +20,7 @@ pub struct TimeSeries {
 
 /// One panel: its quantity and its curves (the same colour for the same index in every
 /// panel).
+#[derive(Debug, Clone)]
 pub struct TimePanel {
     /// The y axis label, with its unit.
     pub y_label: String,
