@@ -313,6 +313,44 @@ impl TransientRecorder {
     }
 }
 
+impl TransientSummary {
+    /// The largest deflection change of any mount from the window's start, m (0 without
+    /// mounts).
+    pub fn largest_deflection_change_m(&self) -> f64 {
+        self.mounts
+            .iter()
+            .map(|m| m.deflection_peak_change_m)
+            .fold(0.0, f64::max)
+    }
+}
+
+impl TransientSeries {
+    /// The fast running RMS over all mounts at every sample, `sqrt(mean_i ms_fast_i(t))`,
+    /// m/s^2: the exponential weighting of [`RunningMeanSquares`] run from the first sample,
+    /// with the step between the first two samples (1 s if there are fewer).
+    pub fn fast_rms_over_mounts_m_s2(&self) -> Vec<f64> {
+        let dt_s = match self.times_s.as_slice() {
+            [a, b, ..] => b - a,
+            _ => 1.0,
+        };
+        let mut running: Vec<_> = self
+            .transmitted_m_s2
+            .iter()
+            .map(|_| RunningMeanSquares::new(dt_s))
+            .collect();
+        (0..self.times_s.len())
+            .map(|k| {
+                let mean_squares: Vec<f64> = running
+                    .iter_mut()
+                    .zip(&self.transmitted_m_s2)
+                    .map(|(r, a)| r.push(a[k]).0)
+                    .collect();
+                super::rms_over_mounts(mean_squares)
+            })
+            .collect()
+    }
+}
+
 fn finite_or_zero(x: f64) -> f64 {
     if x.is_finite() {
         x
@@ -428,6 +466,30 @@ mod tests {
                 // The last second holds 7 whole periods.
                 assert!((linear / half - 1.0).abs() < 1e-9, "{linear} vs {half}");
             }
+        }
+    }
+
+    /// Two mounts with constant accelerations `A` and `B` from the first sample: the fast
+    /// mean square of each after `k + 1` samples is `a^2 (1 - exp(-(k + 1) dt / tau_F))`,
+    /// so the running RMS over both is `sqrt((A^2 + B^2) / 2 (1 - exp(-(k + 1) dt / tau_F)))`.
+    #[test]
+    fn fast_rms_over_mounts_of_two_steps() {
+        let (dt, n) = (1e-3, 600);
+        let (amp_a, amp_b) = (0.4, 1.5);
+        let series = TransientSeries {
+            times_s: (0..n).map(|k| k as f64 * dt).collect(),
+            transmitted_m_s2: vec![vec![amp_a; n], vec![amp_b; n]],
+            ..Default::default()
+        };
+        let rms = series.fast_rms_over_mounts_m_s2();
+        assert_eq!(rms.len(), n);
+        for (k, r) in rms.iter().enumerate() {
+            let weight = 1.0 - (-((k + 1) as f64) * dt / FAST_TIME_CONSTANT_S).exp();
+            let closed = ((amp_a * amp_a + amp_b * amp_b) / 2.0 * weight).sqrt();
+            assert!(
+                (r - closed).abs() <= 1e-12 * closed,
+                "{k}: {r} against {closed}"
+            );
         }
     }
 }
