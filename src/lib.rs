@@ -29,8 +29,8 @@
 //!   [`study::Run`] and its [`study::RunReport`], [`study::BandsReport`],
 //!   [`study::MaterialsReport`], [`study::DisorderReport`], [`study::CampbellReport`],
 //!   [`study::orders::OrderCuts`], [`study::FrfReport`], [`study::SteadySweep`],
-//!   [`study::ModesReport`], [`study::Comparison`] and the regression
-//!   [`study::Baseline`];
+//!   [`study::ModesReport`], [`study::Comparison`] and its [`study::ComparisonReport`], and
+//!   the regression [`study::check`] of a [`study::Baseline`] and its [`study::CheckReport`];
 //! - [`design`]: design studies (spec, candidates, objectives, search, explanation), the
 //!   workflow both share ([`design::workflow`]) and their reports, [`design::Study`] and
 //!   [`design::placement::PlacementStudy`], with their text ([`design::report`]);

@@ -4,6 +4,7 @@
 mod args;
 mod bands;
 mod campbell;
+mod check;
 mod compare;
 mod design;
 mod disorder;
@@ -51,7 +52,7 @@ pub enum Command {
     /// Run scenes in parallel and compare what reaches the receiver (insertion loss).
     Compare(compare::CompareArgs),
     /// Run a scene and check its RMS metrics against a baseline (exit 1 on a regression).
-    Check(compare::CheckArgs),
+    Check(check::CheckArgs),
     /// Search mount designs for a scene under constraints, from the steady solve or the
     /// stop bands.
     Design(design::DesignArgs),
@@ -94,7 +95,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Steady(args) => steady::run(&args)?,
         Command::Modes(args) => modes::run(&args)?,
         Command::Compare(args) => compare::run_compare(&args)?,
-        Command::Check(args) => return Ok(compare::run_check(&args)?),
+        Command::Check(args) => return Ok(check::run_check(&args)?),
         Command::Design(args) => design::run(&args)?,
         Command::Merge(args) => merge::run(&args)?,
         Command::Disorder(args) => disorder::run(&args)?,

@@ -1,12 +1,14 @@
-//! Baselines: a scene's RMS metrics stored with how and when they were produced, and the
-//! check of a new run against them.
+//! Baselines: a scene's RMS metrics stored with how and when they were produced
+//! ([`Baseline::record`]), and the check of a new run against them ([`check`], whose
+//! [`CheckReport`] prints as the check's table).
 
 use std::collections::{BTreeMap, BTreeSet};
-use std::path::Path;
+use std::fmt;
+use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::compare::SceneAnalysis;
+use super::compare::{analyse, run_model, run_scene, SceneAnalysis, RPM_BAND_WIDTH};
 use crate::error::{Error, Result};
 use crate::model::Model;
 use crate::scene::read_json;
@@ -32,6 +34,9 @@ pub struct Baseline {
     /// The metrics by name, m/s^2.
     pub metrics: BTreeMap<String, f64>,
 }
+
+/// The relative tolerance a new baseline is recorded with unless told otherwise.
+pub const DEFAULT_RTOL: f64 = 1e-6;
 
 /// The name of a mount's metric: `mounts.NAME.QUANTITY`.
 fn mount_metric(mount: &str, quantity: &str) -> String {
@@ -189,7 +194,7 @@ pub struct CheckRow {
 
 /// Checks `analysis` against `baseline` (read from `baseline_path`, for the scene file
 /// `scene_path`; [`check_applies`] has been called before the run).
-pub fn check(
+pub fn check_rows(
     baseline: &Baseline,
     baseline_path: &Path,
     scene_path: &Path,
@@ -221,6 +226,106 @@ pub fn check(
         });
     }
     Ok(rows)
+}
+
+/// A scene's run checked against its baseline: a row per stored metric and how many failed.
+/// The fields are declared in alphabetical order, the order the JSON has always had.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct CheckReport {
+    /// How many rows are outside the tolerance.
+    pub failed: usize,
+    /// One row per metric the baseline stores, by name.
+    pub rows: Vec<CheckRow>,
+    /// The relative tolerance checked against.
+    pub rtol: f64,
+    /// The scene file, as given.
+    #[serde(skip)]
+    pub scene: PathBuf,
+}
+
+impl CheckReport {
+    /// Whether every metric is within the tolerance.
+    pub fn passed(&self) -> bool {
+        self.failed == 0
+    }
+}
+
+/// The check's table: a row per metric with its verdict, then how many passed.
+impl fmt::Display for CheckReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(
+            f,
+            "{:<44} {:>16} {:>16} {:>10}  result",
+            "metric", "baseline", "this run", "rel. diff"
+        )?;
+        for r in &self.rows {
+            writeln!(
+                f,
+                "{:<44} {:>16.9e} {:>16.9e} {:>10.2e}  {}",
+                r.metric,
+                r.baseline,
+                r.value,
+                r.relative,
+                if r.pass { "pass" } else { "FAIL" }
+            )?;
+        }
+        writeln!(
+            f,
+            "{}: {} of {} metrics within rtol {:e}",
+            self.scene.display(),
+            self.rows.len() - self.failed,
+            self.rows.len(),
+            self.rtol
+        )
+    }
+}
+
+/// Checks the scene at `scene_path` against the baseline at `baseline_path`: reads both and
+/// refuses, before the run, a baseline of another scene or of a run the scene does not
+/// define ([`check_applies`]); then runs the scene over the baseline's duration and metric
+/// window and checks every stored metric to `rtol` (the baseline's own when `None`).
+pub fn check(scene_path: &Path, baseline_path: &Path, rtol: Option<f64>) -> Result<CheckReport> {
+    let baseline = read_baseline(baseline_path)?;
+    let scene = crate::load(scene_path)?;
+    check_applies(&baseline, baseline_path, scene_path, &scene.model)?;
+    let scene = scene.with_duration(baseline.duration_s, baseline.metrics_from_s);
+    let run = run_model(scene_path, scene)?;
+    let analysis = analyse(&run, RPM_BAND_WIDTH);
+    let rtol = rtol.unwrap_or(baseline.rtol);
+    let rows = check_rows(&baseline, baseline_path, scene_path, &analysis, rtol)?;
+    Ok(CheckReport {
+        failed: rows.iter().filter(|r| !r.pass).count(),
+        rows,
+        rtol,
+        scene: scene_path.to_path_buf(),
+    })
+}
+
+impl Baseline {
+    /// A new baseline of the scene at `scene_path`: runs it (over its shortened test window
+    /// if `test_duration`) and stores its metrics ([`metrics_of`]) with `rtol` (default
+    /// [`DEFAULT_RTOL`]), how they were produced (`produced_by`), this version of mountsim
+    /// and the time now.
+    pub fn record(
+        scene_path: &Path,
+        test_duration: bool,
+        rtol: Option<f64>,
+        produced_by: String,
+    ) -> Result<Baseline> {
+        let run = run_scene(scene_path, test_duration)?;
+        let analysis = analyse(&run, RPM_BAND_WIDTH);
+        Ok(Baseline {
+            scene: scene_file_name(scene_path),
+            produced_by,
+            mountsim_version: env!("CARGO_PKG_VERSION").to_string(),
+            created_utc: humantime::format_rfc3339_seconds(std::time::SystemTime::now())
+                .to_string(),
+            duration_s: run.model.time.duration_s,
+            metrics_from_s: run.model.time.metrics_from_s,
+            rtol: rtol.unwrap_or(DEFAULT_RTOL),
+            metrics: metrics_of(&analysis),
+        })
+    }
 }
 
 /// The file name a baseline records for a scene.

@@ -1,6 +1,7 @@
 //! Comparisons of scenes: a reference and the scenes compared with it, read from a
 //! comparison file or given as paths, checked together before any runs, run in parallel,
-//! analysed (orders, octave bands, rpm bands) and scored by insertion loss.
+//! analysed (orders, octave bands, rpm bands) and scored by insertion loss; the report's
+//! figure and tables are in [`report`].
 
 use std::path::{Path, PathBuf};
 
@@ -15,6 +16,10 @@ use crate::model::Model;
 use crate::record::Recorder;
 use crate::sim::{self, RunOptions};
 use crate::CheckedScene;
+
+mod report;
+
+pub use report::ComparisonFigure;
 
 /// A comparison file: a set of scenes and the reference among them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -190,19 +195,14 @@ pub struct TransientScore {
 /// Scores transient `a` against the `reference` transient.
 pub fn score_transient(reference: &TransientSummary, a: &TransientSummary) -> TransientScore {
     let (r, x) = (&reference.all_mounts, &a.all_mounts);
-    let deflection = |t: &TransientSummary| {
-        t.mounts
-            .iter()
-            .map(|m| m.deflection_peak_change_m)
-            .fold(0.0, f64::max)
-    };
     TransientScore {
         peak_insertion_loss_db: insertion_loss_db(r.transmitted_peak_m_s2, x.transmitted_peak_m_s2),
         rms_insertion_loss_db: insertion_loss_db(r.transmitted_rms_m_s2, x.transmitted_rms_m_s2),
         fast_insertion_loss_db: insertion_loss_db(r.max_fast_rms_m_s2, x.max_fast_rms_m_s2),
         mtvv_insertion_loss_db: insertion_loss_db(r.mtvv_m_s2, x.mtvv_m_s2),
         roll_change_ratio: a.engine_roll.peak_change_rad / reference.engine_roll.peak_change_rad,
-        deflection_change_ratio: deflection(a) / deflection(reference),
+        deflection_change_ratio: a.largest_deflection_change_m()
+            / reference.largest_deflection_change_m(),
     }
 }
 
