@@ -1,13 +1,12 @@
 //! `mountsim check`: a scene's run against its stored baseline ([`study::check`]), or, with
 //! `--update`, a new baseline from this run ([`Baseline::record`]).
 
-use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Args;
 
-use super::output::{print_json, OutputFile};
+use super::output::{print_json, print_text, OutputFile};
 use crate::error::{Error, Result};
 use crate::study::{self, Baseline};
 
@@ -72,8 +71,7 @@ pub fn run_check(args: &CheckArgs) -> Result<ExitCode> {
             serde_json::to_value(&report).map_err(|e| Error::Stdout(std::io::Error::other(e)))?;
         print_json(&value)?;
     } else {
-        // The report prints as the table, each line ended.
-        write!(std::io::stdout().lock(), "{report}").map_err(Error::Stdout)?;
+        print_text(&report)?;
     }
     Ok(if report.passed() {
         ExitCode::SUCCESS

@@ -2,12 +2,11 @@
 //! loss ([`Comparison`]); the tables and the figure are the report's own
 //! ([`ComparisonReport`](crate::study::ComparisonReport)).
 
-use std::io::Write as _;
 use std::path::PathBuf;
 
 use clap::Args;
 
-use super::output::{print_json, OutputFile};
+use super::output::{print_json, print_text, OutputFile};
 use crate::error::{Error, Result};
 use crate::study::Comparison;
 
@@ -80,6 +79,5 @@ pub fn run_compare(args: &CompareArgs) -> Result<()> {
             serde_json::to_value(&report).map_err(|e| Error::Stdout(std::io::Error::other(e)))?;
         return print_json(&value);
     }
-    // The report prints as the tables, each line ended.
-    write!(std::io::stdout().lock(), "{report}").map_err(Error::Stdout)
+    print_text(&report)
 }

@@ -18,7 +18,6 @@ macro_rules! outln {
         writeln!(std::io::stdout().lock(), $($arg)*).map_err($crate::error::Error::Stdout)?
     }};
 }
-pub(crate) use outln;
 
 use crate::error::{Error, Result};
 
