@@ -1,10 +1,12 @@
 //! A run's summary as the text tables `mountsim run` prints: the metric window, each
-//! mount's transmitted RMS and peak and bottom-force RMS, the snubbers' contacts, and a
-//! transient's metrics over its event window (docs/physics.md, sections 5 and 13).
+//! mount's transmitted RMS and peak and bottom-force RMS, the snubbers' contacts, the energy
+//! balance, and a transient's metrics over its event window (docs/physics.md, sections 5, 13
+//! and 14).
 
 use std::fmt;
 
 use super::{RunSummary, TransientSummary};
+use crate::record::EnergyBalance;
 
 impl RunSummary {
     /// The summary as text, under a first line naming `scene` (each line ends in a newline).
@@ -49,10 +51,29 @@ fn write_summary(f: &mut fmt::Formatter<'_>, scene: &str, s: &RunSummary) -> fmt
             )?;
         }
     }
+    if let Some(e) = &s.energy {
+        write_energy(f, e)?;
+    }
     match &s.transient {
         Some(t) => write_transient(f, t),
         None => Ok(()),
     }
+}
+
+/// The energy balance (docs/physics.md, section 14) on two lines: what came in and where it
+/// went, then what is left unexplained.
+fn write_energy(f: &mut fmt::Formatter<'_>, e: &EnergyBalance) -> fmt::Result {
+    let d = &e.dissipated_j;
+    writeln!(
+        f,
+        "energy {:.3} s to {:.3} s: input {:.4e} J, dissipated {:.4e} J (mounts {:.4e}, snubbers {:.4e}, ground {:.4e}), stored change {:.4e} J",
+        e.window_s[0], e.window_s[1], e.input_work_j, d.total, d.mounts, d.snubbers, d.ground, e.stored_change_j
+    )?;
+    writeln!(
+        f,
+        "energy residual {:.3e} J ({:.2e} of the energy the run moved)",
+        e.residual_j, e.relative_residual
+    )
 }
 
 fn write_transient(f: &mut fmt::Formatter<'_>, t: &TransientSummary) -> fmt::Result {
@@ -110,6 +131,8 @@ fn write_transient(f: &mut fmt::Formatter<'_>, t: &TransientSummary) -> fmt::Res
 #[cfg(test)]
 mod tests {
     use super::super::{MetricsRecorder, MountMetrics, RunSummary};
+    use super::EnergyBalance;
+    use crate::record::Dissipation;
 
     fn summary() -> RunSummary {
         let mount = |name: &str, k: f64| MountMetrics {
@@ -159,5 +182,40 @@ mod tests {
         }
         assert!(text.ends_with('\n'));
         assert!(lines[lines.len() - 1].starts_with("engine"));
+    }
+
+    /// The energy lines carry the balance's own numbers, to the digits printed, after the
+    /// engine line.
+    #[test]
+    fn the_energy_lines_read_back_as_the_balance() {
+        let mut s = summary();
+        s.energy = Some(EnergyBalance {
+            window_s: [0.0, 2.0],
+            input_work_j: 0.805,
+            dissipated_j: Dissipation {
+                mounts: 8.3e-3,
+                snubbers: 7.2e-2,
+                ground: 0.805,
+                total: 8.853e-1,
+            },
+            stored_change_j: -8.03e-2,
+            residual_j: -4.3e-10,
+            relative_residual: -4.9e-10,
+        });
+        let text = s.table("scenes/x.json").to_string();
+        let lines: Vec<&str> = text.lines().collect();
+        let numbers = |line: &str| -> Vec<f64> {
+            line.split([' ', ',', '(', ')'])
+                .filter_map(|w| w.parse().ok())
+                .collect()
+        };
+        let n = lines.len();
+        assert!(lines[n - 3].starts_with("engine"), "{text}");
+        assert_eq!(
+            numbers(lines[n - 2]),
+            [0.0, 2.0, 0.805, 8.853e-1, 8.3e-3, 7.2e-2, 0.805, -8.03e-2],
+            "{text}"
+        );
+        assert_eq!(numbers(lines[n - 1]), [-4.3e-10, -4.9e-10], "{text}");
     }
 }
