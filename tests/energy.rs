@@ -12,7 +12,7 @@ use mountsim::mount::hunt_crossley_restitution;
 use mountsim::record::{ContactPhase, EnergyBalance};
 use mountsim::scene::SceneFile;
 use mountsim::sim::Simulation;
-use nalgebra::{DVector, Vector3};
+use nalgebra::Vector3;
 use num_complex::Complex64;
 use serde_json::{json, Value};
 
@@ -112,16 +112,7 @@ fn undamped_scene() -> Value {
 fn undamped_run_conserves_energy() {
     let model = model_of(&undamped_scene(), "scenes/test-scene.json");
     let linear = LinearModel::assemble(&model);
-    let mut load = linear.gravity_load.clone();
-    load[2] += 400.0;
-    load[3] += 30.0;
-    load[7] -= 50.0;
-    let q: DVector<f64> = linear
-        .stiffness
-        .clone()
-        .lu()
-        .solve(&load)
-        .expect("solvable");
+    let q = common::loaded_static_shape(&linear);
     let mut sim = Simulation::at_state(&model, &linear, &q);
     let mut worst = EnergyBalance::default();
     let mut peak_stored_change_j: f64 = 0.0;

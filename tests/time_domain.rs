@@ -10,9 +10,9 @@ use mountsim::model::Model;
 use mountsim::record::Recorder;
 use mountsim::scene::SceneFile;
 use mountsim::sim::{self, RunOptions, Simulation};
-use nalgebra::DVector;
 use serde_json::{json, Value};
 
+mod common;
 #[path = "common/swept_response.rs"]
 mod swept_response;
 
@@ -245,16 +245,7 @@ fn energy_test(model: &Model, linear: &LinearModel) {
     // Released from the static shape under an extra load (an upward force and a roll
     // moment on the engine, a sideways push on the receiver), so that the chains start in
     // their static shapes and the rigid-body modes ring.
-    let mut load = linear.gravity_load.clone();
-    load[2] += 400.0;
-    load[3] += 30.0;
-    load[7] -= 50.0;
-    let q: DVector<f64> = linear
-        .stiffness
-        .clone()
-        .lu()
-        .solve(&load)
-        .expect("solvable");
+    let q = common::loaded_static_shape(linear);
     // The energy of vibration is measured above the static equilibrium's.
     let equilibrium = Simulation::at_state(
         model,

@@ -639,15 +639,9 @@ impl LinearModel {
             .zip(eig.eigenvectors.column_iter())
             .map(|(&lambda, y)| {
                 let phi = l_inv.transpose() * y;
-                let omega = lambda.max(0.0).sqrt();
                 let m = phi.dot(&(&self.mass * &phi));
                 let c = phi.dot(&(damping * &phi));
-                let zeta = if omega > 0.0 {
-                    c / (2.0 * omega * m)
-                } else {
-                    0.0
-                };
-                (omega / std::f64::consts::TAU, zeta, phi)
+                mode_entry(lambda, m, c, phi)
             })
             .collect();
         modes.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -740,13 +734,7 @@ impl LinearModel {
                 }
                 let modal_damping: f64 =
                     c_entries.iter().map(|&(i, j, c)| c * phi[i] * phi[j]).sum();
-                let omega = lambda.max(0.0).sqrt();
-                let zeta = if omega > 0.0 {
-                    modal_damping / (2.0 * omega * modal_mass)
-                } else {
-                    0.0
-                };
-                (omega / std::f64::consts::TAU, zeta, phi)
+                mode_entry(lambda, modal_mass, modal_damping, phi)
             })
             .collect();
         modes.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -834,6 +822,24 @@ impl LinearModel {
 pub const MODE_TOLERANCE: f64 = 1e-10;
 /// The most fixed-point iterations [`LinearModel::modes_below`] makes per mode.
 pub const MODE_MAX_ITERATIONS: usize = 100;
+
+/// One mode as the mode solvers return it, `(frequency in Hz, damping ratio, shape)`, from
+/// its eigenvalue `lambda = omega^2` (negative rounding read as 0) and its modal mass
+/// `phi^T M phi` and damping `phi^T C phi`: `zeta = c / (2 omega m)`, 0 for a rigid-body mode.
+fn mode_entry(
+    lambda: f64,
+    modal_mass: f64,
+    modal_damping: f64,
+    phi: DVector<f64>,
+) -> (f64, f64, DVector<f64>) {
+    let omega = lambda.max(0.0).sqrt();
+    let zeta = if omega > 0.0 {
+        modal_damping / (2.0 * omega * modal_mass)
+    } else {
+        0.0
+    };
+    (omega / std::f64::consts::TAU, zeta, phi)
+}
 
 /// The iteration cap of the symmetric eigen solver. The matrices here are at most a few
 /// hundred rows; the QR sweeps converge in a few per eigenvalue, so hitting the cap means a

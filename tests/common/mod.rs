@@ -162,3 +162,20 @@ pub fn synthetic_run_info(
         version: "0.0.0-test".into(),
     }
 }
+
+/// The static shape of `linear` under an extra load on top of gravity: an upward force of
+/// 400 N and a roll moment of 30 N m on the engine, and a sideways push of 50 N on the
+/// receiver. Released from it, the chains start in their static shapes and the rigid-body
+/// modes ring (the energy tests start there).
+pub fn loaded_static_shape(linear: &mountsim::linear::LinearModel) -> nalgebra::DVector<f64> {
+    let mut load = linear.gravity_load.clone();
+    load[2] += 400.0;
+    load[3] += 30.0;
+    load[7] -= 50.0;
+    linear
+        .stiffness
+        .clone()
+        .lu()
+        .solve(&load)
+        .expect("the loaded static shape is solvable")
+}
