@@ -402,22 +402,7 @@ impl<'m> Simulation<'m> {
                     .add_ground(i, p, -v.component_mul(&g.damping_n_s_m));
             }
         }
-        for (h, body) in [
-            (Some(self.engine), Some(&model.engine)),
-            (
-                self.receiver,
-                match &model.receiver {
-                    Receiver::Body { body, .. } => Some(body),
-                    Receiver::Fixed => None,
-                },
-            ),
-        ] {
-            if let (Some(h), Some(body)) = (h, body) {
-                let b = &self.bodies[h];
-                let com = to_na(b.center_of_mass());
-                potential_j -= b.mass() * model.gravity_m_s2.dot(&(com - body.world_com()));
-            }
-        }
+        potential_j += self.gravity_potential_j();
         let (theta, omega, omega_dot) = model.speed.state(t);
         let engine_rotation = to_na_rotation(self.bodies[self.engine].rotation());
         let engine_pose = *self.bodies[self.engine].position();
@@ -587,20 +572,7 @@ impl<'m> Simulation<'m> {
             body,
             quantity,
         };
-        for (handle, name, body) in [
-            (Some(self.engine), "engine", Some(&self.model.engine)),
-            (
-                self.receiver,
-                "receiver",
-                match &self.model.receiver {
-                    Receiver::Body { body, .. } => Some(body),
-                    Receiver::Fixed => None,
-                },
-            ),
-        ] {
-            let (Some(h), Some(model_body)) = (handle, body) else {
-                continue;
-            };
+        for (name, h, model_body) in self.simulated_bodies() {
             let b = &self.bodies[h];
             let p = to_na(b.translation());
             let v = to_na(b.linvel());
@@ -676,30 +648,34 @@ impl<'m> Simulation<'m> {
         e
     }
 
+    /// The simulated bodies with their names and their descriptions in the model: the engine,
+    /// and the receiver unless it is fixed.
+    fn simulated_bodies(&self) -> impl Iterator<Item = (&'static str, RigidBodyHandle, &Body)> {
+        let receiver = match (&self.model.receiver, self.receiver) {
+            (Receiver::Body { body, .. }, Some(h)) => Some(("receiver", h, body)),
+            _ => None,
+        };
+        std::iter::once(("engine", self.engine, &self.model.engine)).chain(receiver)
+    }
+
+    /// The bodies' gravitational potential energy relative to their unloaded reference
+    /// positions, `-sum m g . (c - c_ref)`, J.
+    fn gravity_potential_j(&self) -> f64 {
+        let g = self.model.gravity_m_s2;
+        self.simulated_bodies()
+            .map(|(_, h, body)| {
+                let b = &self.bodies[h];
+                -b.mass() * g.dot(&(to_na(b.center_of_mass()) - body.world_com()))
+            })
+            .sum()
+    }
+
     /// The potential energy: elastic (chains, lateral and ground springs, closed snubbers) plus
     /// gravitational,
     /// relative to the unloaded reference, J.
     pub fn potential_energy_j(&self) -> f64 {
         let model = self.model;
-        let g = model.gravity_m_s2;
-        let mut e = 0.0;
-        for (handle, body) in [
-            (Some(self.engine), Some(&model.engine)),
-            (
-                self.receiver,
-                match &model.receiver {
-                    Receiver::Body { body, .. } => Some(body),
-                    Receiver::Fixed => None,
-                },
-            ),
-        ] {
-            let (Some(h), Some(mb)) = (handle, body) else {
-                continue;
-            };
-            let b = &self.bodies[h];
-            let com = to_na(b.center_of_mass());
-            e -= b.mass() * g.dot(&(com - mb.world_com()));
-        }
+        let mut e = self.gravity_potential_j();
         for (mi, (m, c)) in model.mounts.iter().zip(&self.chains).enumerate() {
             let d = m.direction.into_inner();
             let (top_ref, bottom_ref) = self.references[mi];
